@@ -1,0 +1,116 @@
+"""``npr-comp run GRAPH``: render a graph over a frame range."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+from pathlib import Path
+
+from ..errors import GraphError, NprError, ParamError
+from ..evaluate import frames_for, run_frames
+from ..graph import Graph, load_graph
+from ..io.sequence import format_frames
+from ..registry import get
+from ._progress import Progress
+
+NAME = "run"
+HELP = "Render a JSON graph over an EXR sequence."
+log = logging.getLogger("npr_comp")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("graph", help="Graph document (JSON).")
+    add_graph_overrides(p)
+    p.add_argument("--frames", "-F", metavar="RANGE", help="Frames, e.g. 1-10, 1-10x2, '1,3,5-9' (default: the graph's, else every frame of the input on disk).")
+    p.add_argument("-j", "--jobs", type=int, default=1, metavar="N", help="Render frames in N processes (identical pixels to -j 1).")
+    p.add_argument("--skip-bad-frames", action="store_true", help="Go on when a frame fails (missing or damaged) and list the skipped frames at the end.")
+    p.add_argument("-q", "--quiet", action="store_true", help="No progress output.")
+    p.add_argument("--profile", action="store_true", help="Print seconds per op at the end.")
+
+
+def add_graph_overrides(p: argparse.ArgumentParser) -> None:
+    """The options that edit a graph before it runs (shared with other commands)."""
+    p.add_argument("--input", "-i", metavar="PATTERN", help="Replace the file of the graph's Read node.")
+    p.add_argument("--output", "-o", metavar="PATTERN", help="Replace the file of the graph's Write node.")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="NODE.KNOB=VALUE", help="Set a knob (JSON or text value); repeatable.")
+    p.add_argument("--aov", dest="aovs", action="append", default=[], metavar="ROLE=CHANNEL", help="Name the channel(s) of an AOV role for every Read node; repeatable.")
+    p.add_argument("--view", metavar="NAME", help="View (stereo eye) to read; default the hero view.")
+
+
+def _only(graph: Graph, op: str, flag: str) -> str:
+    names = graph.nodes_of_op(op)
+    if len(names) != 1:
+        what = f"{len(names)} {op} nodes ({', '.join(names)})" if names else f"no {op} node"
+        raise GraphError(f"{flag} needs exactly one {op} node, the graph has {what}; use --set NODE.file=... instead")
+    return names[0]
+
+
+def apply_overrides(graph: Graph, args: argparse.Namespace) -> Graph:
+    """Apply --input/--output/--set/--aov/--view to a copy of the graph."""
+    g = graph.copy()
+    cwd = Path.cwd()
+    if args.input:
+        g.nodes[_only(g, "Read", "--input")].params["file"] = str(cwd / os.path.expanduser(args.input))
+    if args.output:
+        g.nodes[_only(g, "Write", "--output")].params["file"] = str(cwd / os.path.expanduser(args.output))
+    for s in args.sets:
+        target, eq, value = s.partition("=")
+        node, dot, knob = target.partition(".")
+        if not eq or not dot:
+            raise ParamError(f"--set {s!r}: expected NODE.KNOB=VALUE")
+        if node not in g.nodes:
+            raise ParamError(f"--set {s!r}: no node '{node}'; nodes: {', '.join(g.nodes)}")
+        nt = get(g.nodes[node].op)
+        try:
+            param = nt.param(knob)
+        except KeyError:
+            raise ParamError(nt.unknown_param_message(knob, f"--set {node}.")) from None
+        v = param.parse(value, f"--set {node}.{knob}")
+        if param.type == "path" and v:
+            v = str(cwd / os.path.expanduser(v))
+        g.nodes[node].params[knob] = v
+    if args.aovs or args.view:
+        reads = g.nodes_of_op("Read")
+        if not reads:
+            raise GraphError("--aov/--view need a Read node; the graph has none")
+        for a in args.aovs:
+            role, eq, chans = a.partition("=")
+            if not eq or not role or not chans:
+                raise ParamError(f"--aov {a!r}: expected ROLE=CHANNEL[,CHANNEL...]")
+            for r in reads:
+                aovs = dict(g.nodes[r].params.get("aovs") or {})
+                aovs[role] = chans
+                g.nodes[r].params["aovs"] = aovs
+        if args.view:
+            for r in reads:
+                g.nodes[r].params["view"] = args.view
+    g.validate()
+    return g
+
+
+def main(args: argparse.Namespace) -> int:
+    graph = apply_overrides(load_graph(args.graph), args)
+    frames = frames_for(graph, args.frames)
+    if args.jobs < 1:
+        raise ParamError(f"-j {args.jobs}: expected at least 1")
+    prog = Progress(len(frames), "run", quiet=args.quiet)
+    try:
+        report = run_frames(graph, frames, jobs=args.jobs, skip_bad_frames=args.skip_bad_frames, on_frame=prog)
+    finally:
+        prog.close()
+    if args.profile:
+        for op, s in sorted(report.op_seconds.items(), key=lambda x: -x[1]):
+            print(f"npr-comp: profile: {op:<16} {s:8.3f} s")
+    done = [f for f in report.frames if f is not None]
+    if not args.quiet:
+        what = f"{len(report.frames)} frame(s)" + (f" ({format_frames(sorted(done))})" if done else "")
+        log.info("wrote %s in %.1f s", what, report.seconds)
+        if not log.isEnabledFor(logging.INFO):
+            print(f"npr-comp: wrote {what} in {report.seconds:.1f} s")
+    if report.skipped:
+        frames_s = format_frames(sorted(f for f, _ in report.skipped if f is not None))
+        log.warning("skipped %d bad frame(s): %s", len(report.skipped), frames_s)
+        for f, msg in report.skipped:
+            log.warning("  frame %s: %s", f, " ".join(msg.split()))
+    return 0

@@ -1,0 +1,92 @@
+"""The error hierarchy of npr_comp.
+
+Every error a *user* can cause (a bad graph, a bad parameter, a missing or
+damaged file, a channel the file lacks) is a :class:`NprError`. The CLI prints
+these as one line, ``npr-comp: error: ...``, and exits non-zero; any other
+exception is a bug in npr_comp and may show a traceback.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "NprError",
+    "ParamError",
+    "GraphError",
+    "NodeError",
+    "InputError",
+    "ChannelError",
+    "SequenceError",
+]
+
+
+class NprError(Exception):
+    """Base class of every user-facing npr_comp error."""
+
+
+class ParamError(NprError, ValueError):
+    """A parameter value is out of range, of the wrong type, or unknown.
+
+    Also a :class:`ValueError`, so library users calling an op directly can
+    catch it the usual way.
+    """
+
+
+class GraphError(NprError):
+    """A graph document is invalid.
+
+    Parameters
+    ----------
+    problems : list of str
+        Every problem found, each prefixed by its JSON path
+        (e.g. ``nodes.edges.params.threshold: -1 is below the minimum 0``).
+    """
+
+    def __init__(self, problems: list[str] | str, source: str | None = None) -> None:
+        if isinstance(problems, str):
+            problems = [problems]
+        self.problems = list(problems)
+        self.source = source
+        head = f"{source}: " if source else ""
+        if len(self.problems) == 1:
+            msg = f"{head}invalid graph: {self.problems[0]}"
+        else:
+            msg = f"{head}invalid graph ({len(self.problems)} problems): " + "; ".join(self.problems)
+        super().__init__(msg)
+
+
+class InputError(NprError):
+    """A file cannot be read or written: missing, damaged or of an unsupported kind."""
+
+
+class ChannelError(InputError):
+    """An image lacks a channel or AOV role that a node needs."""
+
+
+class SequenceError(NprError, ValueError):
+    """A frame pattern or frame range cannot be parsed, or a frame is missing."""
+
+
+class NodeError(NprError):
+    """A node failed while computing; names the node, its op and the frame.
+
+    Parameters
+    ----------
+    node : str
+        The node's name in the graph.
+    op : str
+        The node's op (type) name.
+    frame : int or None
+        The frame being computed, if any.
+    cause : BaseException
+        The underlying error.
+    """
+
+    def __init__(self, node: str, op: str, frame: int | None, cause: BaseException) -> None:
+        self.node = node
+        self.op = op
+        self.frame = frame
+        self.cause = cause
+        where = f"node '{node}' ({op})"
+        if frame is not None:
+            where += f" at frame {frame}"
+        super().__init__(f"{where}: {cause}")

@@ -1,0 +1,558 @@
+"""Evaluation: prune -> channel needs -> keys -> compute cache misses -> release.
+
+:class:`Evaluator` evaluates a :class:`~npr_comp.graph.Graph` for one frame at
+a time:
+
+1. **Prune**: only the ancestors of the requested outputs are planned.
+2. **Needs**: walking down-to-up, each connection gets the set of roles and
+   channels the consumer needs (its declared needs, plus, through a
+   passthrough input, whatever its own consumers need minus what it
+   produces). A source (``Read``) receives the union, and loads only that.
+3. **Keys** (as Gaffer's ``hash()``): a SHA-1 of op, op version, resolved
+   params, the *keys* of the upstream results (never pixels), the frame for
+   nodes that depend on it, a source's fingerprint (file path, size, mtime)
+   and channel request. A frame-independent node (a paper texture, a ramp)
+   gets the same key on every frame, so it computes once per sequence; a
+   param edit changes the keys of that node and its downstream only.
+4. **Compute** the nodes whose key is not cached; errors name node, op and
+   frame.
+5. **Release** (batch mode): a frame-dependent intermediate is dropped once
+   its last consumer in the plan has run; frame-independent results stay.
+
+:func:`run_frames` loops over frames, optionally in several processes
+(``jobs``); results are identical to ``jobs=1`` because every random op is
+seeded from (seed, frame).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import networkx as nx
+
+from . import registry as reg
+from .errors import GraphError, NodeError, NprError
+from .graph import Graph, _ref_node
+from .image import ROLES, Image
+
+__all__ = ["Plan", "NodeEvent", "Evaluator", "RunReport", "run_frames", "evaluate"]
+
+log = logging.getLogger("npr_comp")
+
+
+def _needs_union(a: set[str], b: Iterable[str]) -> set[str]:
+    a |= set(b)
+    return a
+
+
+def _minus_produced(needs: set[str], produces: Iterable[str]) -> set[str]:
+    if reg.ALL in needs:
+        return {reg.ALL}
+    return needs - set(produces)
+
+
+@dataclass
+class Plan:
+    """What one evaluation will do (independent of the frame).
+
+    Attributes
+    ----------
+    order : list of str
+        Node names in topological order (only those the outputs need).
+    outputs : list of str
+        The requested output nodes.
+    params : dict
+        Node -> resolved params (defaults overlaid with the document's).
+    upstream : dict
+        Node -> list of (input name, upstream node) actually connected.
+    consumers : dict
+        Node -> number of planned consumer connections.
+    source_needs : dict
+        Source node -> ``{"roles": set, "channels": set, "all": bool}``.
+    frame_dependent : dict
+        Node -> whether its result depends on the frame.
+    """
+
+    order: list[str]
+    outputs: list[str]
+    params: dict[str, dict[str, Any]]
+    upstream: dict[str, list[tuple[str, str]]]
+    consumers: dict[str, int]
+    source_needs: dict[str, dict[str, Any]]
+    frame_dependent: dict[str, bool]
+
+
+def make_plan(graph: Graph, outputs: Sequence[str] | None = None) -> Plan:
+    """Prune the graph to the outputs and work out channel needs.
+
+    Raises
+    ------
+    GraphError
+        If the graph is invalid.
+    """
+    graph.validate()
+    out_nodes = graph.output_nodes(list(outputs) if outputs is not None else None)
+    dag = graph.dag()
+    needed: set[str] = set(out_nodes)
+    for o in out_nodes:
+        needed |= nx.ancestors(dag, o)
+    # Disabled nodes only pull their input 0.
+    sub = dag.subgraph(needed)
+    order = [n for n in nx.lexicographical_topological_sort(sub)]
+    types = reg.registry()
+    params: dict[str, dict[str, Any]] = {}
+    upstream: dict[str, list[tuple[str, str]]] = {}
+    for n in order:
+        spec = graph.nodes[n]
+        nt = types[spec.op]
+        params[n] = nt.resolve_params(spec.params, f"nodes.{n}.params.")
+        ups = []
+        for i, inp in enumerate(nt.inputs):
+            if inp.name in spec.inputs and (not spec.disable or i == 0):
+                ups.append((inp.name, _ref_node(spec.inputs[inp.name])[0]))
+        upstream[n] = ups
+    # Re-prune: a disabled node's other inputs are not needed.
+    live: set[str] = set(out_nodes)
+    for n in reversed(order):
+        if n in live:
+            live |= {u for _, u in upstream[n]}
+    order = [n for n in order if n in live]
+    consumers = {n: 0 for n in order}
+    for n in order:
+        for _, u in upstream[n]:
+            consumers[u] += 1
+    # Needs, walking from the outputs up.
+    out_needs: dict[str, set[str]] = {n: set() for n in order}
+    for o in out_nodes:
+        if not types[graph.nodes[o].op].sink:
+            out_needs[o].add(reg.ALL)  # a Python caller gets the whole image
+    for n in reversed(order):
+        spec = graph.nodes[n]
+        nt = types[spec.op]
+        for inp_name, u in upstream[n]:
+            if spec.disable:
+                _needs_union(out_needs[u], out_needs[n])
+                continue
+            inp = nt.inputs[nt.input_index(inp_name)]
+            req, opt = inp.needs_for(params[n])
+            need = req | opt
+            if inp.passthrough:
+                need |= _minus_produced(out_needs[n], nt.produces)
+            _needs_union(out_needs[u], need)
+    source_needs = {}
+    for n in order:
+        nt = types[graph.nodes[n].op]
+        if nt.is_source:
+            needs = out_needs[n]
+            source_needs[n] = {
+                "all": reg.ALL in needs,
+                "roles": {x for x in needs if x in ROLES},
+                "channels": {x for x in needs if x not in ROLES and x != reg.ALL},
+            }
+    fd: dict[str, bool] = {}
+    for n in order:
+        nt = types[graph.nodes[n].op]
+        own = nt.frame_dependent(params[n]) and not graph.nodes[n].disable
+        fd[n] = own or any(fd[u] for _, u in upstream[n])
+    return Plan(order, out_nodes, params, upstream, consumers, source_needs, fd)
+
+
+@dataclass(frozen=True)
+class NodeEvent:
+    """One node's evaluation, reported to callbacks (for progress and profiling)."""
+
+    node: str
+    op: str
+    frame: int | None
+    seconds: float
+    cached: bool
+    category: str
+
+
+def _canon(v: Any) -> Any:
+    if isinstance(v, float) and v != v:
+        return "nan"
+    return v
+
+
+def _digest(obj: Any) -> str:
+    text = json.dumps(obj, sort_keys=True, default=str, separators=(",", ":"))
+    return hashlib.sha1(text.encode()).hexdigest()
+
+
+@dataclass
+class _Entry:
+    image: Image
+    frame_dependent: bool
+
+
+class Evaluator:
+    """Evaluates a graph frame by frame, with a cache across frames and edits.
+
+    Parameters
+    ----------
+    graph : Graph
+        The graph (may be edited between calls: keys follow the edits).
+    release : bool
+        Drop frame-dependent intermediates as soon as their last consumer
+        ran (batch rendering). Keep them (default) for interactive use, so a
+        downstream edit re-evaluated on the same frame reuses everything
+        upstream.
+    callbacks : sequence of callable
+        Called with a :class:`NodeEvent` after every node.
+
+    Attributes
+    ----------
+    computed : dict of str to int
+        How many times each node computed (cache misses).
+    hits : dict of str to int
+        How many times each node was served from the cache.
+    """
+
+    def __init__(
+        self,
+        graph: Graph,
+        *,
+        release: bool = False,
+        callbacks: Sequence[Callable[[NodeEvent], None]] = (),
+    ) -> None:
+        self.graph = graph
+        self.release = release
+        self.callbacks = list(callbacks)
+        self._cache: dict[str, _Entry] = {}
+        self._frame: object = object()
+        self.computed: dict[str, int] = {}
+        self.hits: dict[str, int] = {}
+        self._warned: set[str] = set()
+
+    def clear(self) -> None:
+        """Forget every cached result."""
+        self._cache.clear()
+
+    def evaluate(self, outputs: Sequence[str] | None = None, frame: int | None = None) -> dict[str, Image]:
+        """Evaluate outputs (graph output names or node names) for a frame.
+
+        Returns
+        -------
+        dict of str to Image
+            Output node name -> its result.
+
+        Raises
+        ------
+        GraphError
+            The graph is invalid.
+        NodeError
+            A node failed with a user error; names node, op and frame.
+        """
+        plan = make_plan(self.graph, outputs)
+        if frame != self._frame:
+            # Results of other frames are no use any more; frame-independent ones are.
+            self._cache = {k: e for k, e in self._cache.items() if not e.frame_dependent}
+            self._frame = frame
+        types = reg.registry()
+        keys: dict[str, str] = {}
+        live: dict[str, Image] = {}
+        remaining = dict(plan.consumers)
+        base_dir = self.graph.base_dir
+        wanted = set(plan.outputs)
+        for n in plan.order:
+            spec = self.graph.nodes[n]
+            nt = types[spec.op]
+            params = plan.params[n]
+            ups = plan.upstream[n]
+            t0 = time.perf_counter()
+            if spec.disable:
+                keys[n] = keys[ups[0][1]]
+                live[n] = live[ups[0][1]]
+                cached = True
+            else:
+                ctx = reg.Context(
+                    node=n,
+                    op=spec.op,
+                    frame=frame,
+                    base_dir=base_dir,
+                    channels=plan.source_needs.get(n, {}),
+                    _warned=self._warned,
+                )
+                keys[n] = self._key(nt, n, params, ups, keys, frame, plan, ctx)
+                entry = None if nt.sink else self._cache.get(keys[n])
+                if entry is not None:
+                    live[n] = entry.image
+                    cached = True
+                    self.hits[n] = self.hits.get(n, 0) + 1
+                else:
+                    args = {name: None for name in (i.name for i in nt.inputs)}
+                    for inp_name, u in ups:
+                        args[inp_name] = live[u]
+                    result = self._call(nt, ctx, args, params)
+                    self.computed[n] = self.computed.get(n, 0) + 1
+                    live[n] = result
+                    if not nt.sink:
+                        self._cache[keys[n]] = _Entry(result, plan.frame_dependent[n])
+                    cached = False
+            dt = time.perf_counter() - t0
+            for cb in self.callbacks:
+                cb(NodeEvent(n, spec.op, frame, dt, cached, nt.category))
+            for _, u in ups:
+                remaining[u] -= 1
+                if remaining[u] == 0 and u not in wanted:
+                    live.pop(u, None)
+                    if self.release and plan.frame_dependent[u]:
+                        self._cache.pop(keys[u], None)
+        return {o: live[o] for o in plan.outputs}
+
+    def _key(self, nt: reg.NodeType, n: str, params: Mapping[str, Any], ups: list[tuple[str, str]],
+             keys: Mapping[str, str], frame: int | None, plan: Plan, ctx: reg.Context) -> str:
+        parts: dict[str, Any] = {
+            "op": nt.name,
+            "version": nt.version,
+            "params": {k: _canon(v) for k, v in params.items()},
+            "inputs": [(i, keys[u]) for i, u in ups],
+        }
+        if nt.frame_dependent(params):
+            parts["frame"] = frame
+        if nt.is_source:
+            sn = plan.source_needs.get(n, {})
+            parts["needs"] = [sn.get("all"), sorted(sn.get("roles", ())), sorted(sn.get("channels", ()))]
+        if nt.fingerprint is not None:
+            parts["fingerprint"] = nt.fingerprint(params, ctx)
+        return _digest(parts)
+
+    def _call(self, nt: reg.NodeType, ctx: reg.Context, args: Mapping[str, Image | None],
+              params: Mapping[str, Any]) -> Image:
+        try:
+            result = nt.fn(ctx, *args.values(), **params)
+        except NodeError:
+            raise
+        except NprError as e:
+            raise NodeError(ctx.node, ctx.op, ctx.frame, e) from e
+        except Exception as e:  # a bug: keep the traceback, add where it happened
+            e.add_note(f"in node '{ctx.node}' ({ctx.op}) at frame {ctx.frame}")
+            raise
+        if not isinstance(result, Image):
+            raise TypeError(f"node type {nt.name} returned {type(result).__name__}, not Image")
+        return result
+
+
+def evaluate(graph: Graph, outputs: Sequence[str] | None = None, frame: int | None = None) -> dict[str, Image]:
+    """Evaluate a graph once (a fresh evaluator); see :meth:`Evaluator.evaluate`."""
+    return Evaluator(graph).evaluate(outputs, frame)
+
+
+# ---------------------------------------------------------------------------
+# Frame loop
+# ---------------------------------------------------------------------------
+
+
+@dataclass
+class RunReport:
+    """What a run did.
+
+    Attributes
+    ----------
+    frames : list
+        Frames rendered, in order of completion.
+    skipped : list of (frame, message)
+        Frames skipped with ``skip_bad_frames``.
+    seconds : float
+        Wall time.
+    node_seconds : dict
+        Category (``io``, ``lines``, ...) or op -> total seconds, summed over frames.
+    """
+
+    frames: list[int | None] = field(default_factory=list)
+    skipped: list[tuple[int | None, str]] = field(default_factory=list)
+    seconds: float = 0.0
+    op_seconds: dict[str, float] = field(default_factory=dict)
+
+
+class _Timer:
+    def __init__(self) -> None:
+        self.op_seconds: dict[str, float] = {}
+
+    def __call__(self, ev: NodeEvent) -> None:
+        self.op_seconds[ev.op] = self.op_seconds.get(ev.op, 0.0) + ev.seconds
+
+
+_worker_state: dict[str, Any] = {}
+
+
+def _set_threads(threads: int | None) -> None:
+    if threads is None:
+        return
+    try:
+        import cv2
+
+        cv2.setNumThreads(threads)
+    except ImportError:  # pragma: no cover
+        pass
+    try:
+        import OpenImageIO as oiio
+
+        oiio.attribute("threads", threads)
+        oiio.attribute("exr_threads", threads)
+    except ImportError:  # pragma: no cover
+        pass
+    try:
+        import OpenEXR
+
+        OpenEXR.set_global_thread_count(threads)
+    except (ImportError, AttributeError):  # pragma: no cover
+        pass
+
+
+def _worker_init(doc: dict[str, Any], source: str | None, outputs: list[str] | None,
+                 threads: int | None, log_level: int) -> None:
+    logging.getLogger("npr_comp").setLevel(log_level)
+    _set_threads(threads)
+    g = Graph.from_dict(doc, source=source)
+    if source is not None:
+        g.source = Path(source)
+    timer = _Timer()
+    _worker_state["ev"] = Evaluator(g, release=True, callbacks=[timer])
+    _worker_state["timer"] = timer
+    _worker_state["outputs"] = outputs
+
+
+def _worker_frame(frame: int | None) -> tuple[int | None, str | None, dict[str, float]]:
+    ev: Evaluator = _worker_state["ev"]
+    timer: _Timer = _worker_state["timer"]
+    timer.op_seconds = {}
+    try:
+        ev.evaluate(_worker_state["outputs"], frame)
+    except NprError as e:
+        return frame, str(e), timer.op_seconds
+    return frame, None, timer.op_seconds
+
+
+def run_frames(
+    graph: Graph,
+    frames: Sequence[int | None],
+    *,
+    outputs: Sequence[str] | None = None,
+    jobs: int = 1,
+    skip_bad_frames: bool = False,
+    on_frame: Callable[[int | None, int, int], None] | None = None,
+    callbacks: Sequence[Callable[[NodeEvent], None]] = (),
+) -> RunReport:
+    """Evaluate outputs for every frame, in ``jobs`` processes.
+
+    Parameters
+    ----------
+    graph : Graph
+        A valid graph.
+    frames : sequence of int or None
+        Frames to render (``[None]`` for a graph without sequences).
+    outputs : sequence of str, optional
+        Outputs to evaluate (all the graph's outputs by default).
+    jobs : int
+        Worker processes; 1 renders in this process. Each of ``jobs``
+        processes gets ``max(1, cpu_count // jobs)`` library threads.
+    skip_bad_frames : bool
+        Go on after a frame fails with a user error; the failures are in
+        :attr:`RunReport.skipped`.
+    on_frame : callable, optional
+        ``on_frame(frame, done, total)`` after each frame (progress).
+    callbacks : sequence of callable
+        Per-node callbacks (``jobs == 1`` only).
+
+    Raises
+    ------
+    NprError
+        The first failing frame's error (unless ``skip_bad_frames``).
+    """
+    make_plan(graph, outputs)  # validate once, up front, in this process
+    report = RunReport()
+    t0 = time.perf_counter()
+    total = len(frames)
+    outs = list(outputs) if outputs is not None else None
+    cpus = os.cpu_count() or 1
+    if jobs <= 1 or total <= 1:
+        timer = _Timer()
+        ev = Evaluator(graph, release=True, callbacks=[timer, *callbacks])
+        for i, f in enumerate(frames):
+            try:
+                ev.evaluate(outs, f)
+                report.frames.append(f)
+            except NprError as e:
+                if not skip_bad_frames:
+                    raise
+                report.skipped.append((f, str(e)))
+            if on_frame:
+                on_frame(f, i + 1, total)
+        report.op_seconds = timer.op_seconds
+    else:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        threads = max(1, cpus // jobs)
+        ctx = mp.get_context("spawn")
+        src = str(graph.source) if graph.source else None
+        init = (graph.to_dict(), src, outs, threads, logging.getLogger("npr_comp").level)
+        done = 0
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_worker_init, initargs=init) as pool:
+            futs = [pool.submit(_worker_frame, f) for f in frames]
+            try:
+                for fut in as_completed(futs):
+                    f, err, secs = fut.result()
+                    for k, v in secs.items():
+                        report.op_seconds[k] = report.op_seconds.get(k, 0.0) + v
+                    done += 1
+                    if err is None:
+                        report.frames.append(f)
+                    elif skip_bad_frames:
+                        report.skipped.append((f, err))
+                    else:
+                        for other in futs:
+                            other.cancel()
+                        raise _FrameError(err)
+                    if on_frame:
+                        on_frame(f, done, total)
+            except BaseException:
+                for other in futs:
+                    other.cancel()
+                raise
+        report.skipped.sort(key=lambda x: (x[0] is None, x[0]))
+    report.seconds = time.perf_counter() - t0
+    return report
+
+
+class _FrameError(NprError):
+    """A frame failed in a worker process (the message is the worker's error)."""
+
+
+def frames_for(graph: Graph, spec: str | None) -> list[int | None]:
+    """The frames to render: ``spec``, else the graph's ``frames``, else the Read sequences' frames on disk.
+
+    Raises
+    ------
+    GraphError, SequenceError
+        When nothing says which frames to render.
+    """
+    from .io import sequence
+
+    if spec:
+        return list(sequence.parse_frames(spec))
+    if graph.frames:
+        return list(sequence.parse_frames(graph.frames))
+    found: list[int] | None = None
+    for n, s in graph.nodes.items():
+        if s.op != "Read" or "file" not in s.params:
+            continue
+        pattern = str(reg.Context(base_dir=graph.base_dir).resolve_path(s.params["file"]))
+        if sequence.parse_pattern(pattern).is_sequence:
+            frames = sequence.resolve_frames(pattern, None)
+            found = frames if found is None else sorted(set(found) & set(frames))
+    if found is None:
+        return [None]
+    if not found:
+        raise GraphError("the Read sequences share no frames on disk; give --frames")
+    return list(found)

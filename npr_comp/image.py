@@ -1,0 +1,331 @@
+"""The image model: named float32 planes plus metadata and AOV roles.
+
+An :class:`Image` is what flows along the edges of a graph. It holds
+
+* ``channels``: an ordered mapping from EXR channel name (``"R"``,
+  ``"N.X"``, ``"ViewLayer.Depth.Z"``, ...) to a C-contiguous float32 plane
+  of shape ``(H, W)``, all of the same shape, the size of the *display
+  window* (pixels outside the file's data window hold the reader's fill);
+* ``meta``: an :class:`ImageMeta` with the AOV *roles* (role name -> channel
+  names), the camera, the frame, the header attributes and the conventions
+  the reader resolved (depth background, normal space).
+
+Images are immutable values: nodes build new images with
+:meth:`Image.with_channels`, which shares (does not copy) the planes it
+passes through. That is how a node "passes other channels through", as in
+Nuke, at no cost.
+
+``Image.stack(names)`` gives the channel-last ``(H, W, C)`` float32 array
+that the ops (plain numpy functions) take.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from .errors import ChannelError
+
+__all__ = ["Camera", "ImageMeta", "Image", "ROLES"]
+
+#: The AOV roles npr_comp knows, with the number of channels each has
+#: (``None``: any number, e.g. one shadow matte per light).
+ROLES: dict[str, int | None] = {
+    "beauty": None,  # R,G,B or R,G,B,A
+    "depth": 1,  # camera-space depth along the view axis
+    "normal": 3,  # unit normals, camera or world space (ImageMeta.normal_space)
+    "position": 3,  # world-space position
+    "id": 1,  # integer object id, 0 = background
+    "albedo": 3,  # diffuse colour
+    "shadow": None,  # one visibility matte per light, 1 lit / 0 occluded
+    "selfshadow": None,  # one back-facing (L.N < 0) matte per light
+    "backdepth": 1,  # depth of the farthest back face (thickness = backZ - Z)
+}
+
+
+@dataclass(frozen=True)
+class Camera:
+    """Camera of an image, in the column-vector convention.
+
+    Parameters
+    ----------
+    world_to_camera : ndarray or None
+        ``(4, 4)`` float64; ``p_cam = world_to_camera @ p_world`` (homogeneous
+        column vectors). Camera space: x right, y up, the camera looks along
+        -z (so +z points towards the viewer).
+    world_to_ndc : ndarray or None
+        ``(4, 4)`` float64; ``p_ndc = world_to_ndc @ p_world`` followed by
+        the perspective divide.
+    near, far : float or None
+        Clipping distances, world units.
+    yfov : float or None
+        Vertical field of view in radians (perspective cameras).
+    projection : str
+        ``"perspective"`` or ``"orthographic"``.
+    """
+
+    world_to_camera: np.ndarray | None = None
+    world_to_ndc: np.ndarray | None = None
+    near: float | None = None
+    far: float | None = None
+    yfov: float | None = None
+    projection: str = "perspective"
+
+    def key(self) -> tuple:
+        """A hashable summary for cache keys."""
+
+        def m(a: np.ndarray | None) -> tuple | None:
+            return None if a is None else tuple(np.round(np.asarray(a, float).ravel(), 9))
+
+        return (m(self.world_to_camera), m(self.world_to_ndc), self.near, self.far, self.yfov, self.projection)
+
+
+@dataclass(frozen=True)
+class ImageMeta:
+    """Metadata travelling with an :class:`Image`.
+
+    Parameters
+    ----------
+    roles : dict of str to tuple of str
+        AOV role -> channel names (see :data:`ROLES`).
+    frame : int or None
+        The frame this image belongs to.
+    camera : Camera or None
+        Camera matrices from the header (``worldToCamera``, ``worldToNDC``)
+        or from params.
+    attributes : dict
+        Other header attributes, as plain Python values.
+    display_origin : tuple of int
+        ``(x, y)`` of the display window's min corner in the file.
+    pixel_aspect : float
+        Pixel aspect ratio.
+    depth_background : str
+        How background depth is recognised: ``"auto"``, ``"zero"``,
+        ``"inf"``, ``"far"`` or a number (values at or beyond it).
+    normal_space : str
+        ``"camera"``, ``"world"`` or ``"unknown"``.
+    source : str or None
+        The file the image came from.
+    view : str or None
+        The view (stereo eye) read.
+    available : tuple of str
+        Every channel the source file has (a reader may load only some);
+        error messages list these.
+    """
+
+    roles: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    frame: int | None = None
+    camera: Camera | None = None
+    attributes: Mapping[str, Any] = field(default_factory=dict)
+    display_origin: tuple[int, int] = (0, 0)
+    pixel_aspect: float = 1.0
+    depth_background: str = "auto"
+    normal_space: str = "unknown"
+    source: str | None = None
+    view: str | None = None
+    available: tuple[str, ...] = ()
+
+    def evolve(self, **changes: Any) -> "ImageMeta":
+        """A copy with some fields changed."""
+        return replace(self, **changes)
+
+
+class Image:
+    """Named float32 planes of one shape, with metadata.
+
+    Parameters
+    ----------
+    channels : mapping of str to ndarray
+        Channel name -> ``(H, W)`` array. Converted to C-contiguous float32
+        (float16 and integer planes are promoted; float32 planes are shared,
+        not copied).
+    meta : ImageMeta, optional
+        Metadata; roles naming channels that are absent are dropped.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> img = Image({"R": np.zeros((2, 3)), "G": np.ones((2, 3))})
+    >>> img.shape, img.names
+    ((2, 3), ('R', 'G'))
+    >>> img.stack(["G", "R"]).shape
+    (2, 3, 2)
+    """
+
+    __slots__ = ("_channels", "meta")
+
+    def __init__(self, channels: Mapping[str, np.ndarray], meta: ImageMeta | None = None) -> None:
+        chans: dict[str, np.ndarray] = {}
+        shape: tuple[int, int] | None = None
+        for name, plane in channels.items():
+            a = np.asarray(plane)
+            if a.ndim != 2:
+                raise ValueError(f"channel '{name}' must be 2-D (H, W), got shape {a.shape}")
+            if shape is None:
+                shape = a.shape
+            elif a.shape != shape:
+                raise ValueError(f"channel '{name}' has shape {a.shape}, expected {shape} like the others")
+            if a.dtype != np.float32 or not a.flags.c_contiguous:
+                a = np.ascontiguousarray(a, dtype=np.float32)
+            chans[name] = a
+        self._channels = chans
+        meta = meta or ImageMeta()
+        roles = {r: tuple(c for c in names if c in chans) for r, names in meta.roles.items()}
+        roles = {r: names for r, names in roles.items() if names}
+        if roles != dict(meta.roles):
+            meta = meta.evolve(roles=roles)
+        self.meta = meta
+
+    # -- mapping-like access -------------------------------------------------
+    @property
+    def channels(self) -> Mapping[str, np.ndarray]:
+        """Channel name -> ``(H, W)`` float32 plane (read-only view of the mapping)."""
+        return self._channels
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Channel names, in order."""
+        return tuple(self._channels)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(H, W)``; ``(0, 0)`` for an image without channels."""
+        for a in self._channels.values():
+            return a.shape  # type: ignore[return-value]
+        return (0, 0)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._channels
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self._channels[name]
+        except KeyError:
+            raise ChannelError(
+                f"no channel '{name}'{self._where()}; channels present: {self._present()}"
+            ) from None
+
+    def __len__(self) -> int:
+        return len(self._channels)
+
+    def __repr__(self) -> str:
+        h, w = self.shape
+        return f"Image({w}x{h}, channels={list(self._channels)}, roles={dict(self.meta.roles)})"
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the planes."""
+        return sum(a.nbytes for a in self._channels.values())
+
+    # -- roles ---------------------------------------------------------------
+    def has_role(self, role: str) -> bool:
+        """Whether the image has channels for ``role``."""
+        return bool(self.meta.roles.get(role))
+
+    def role(self, role: str) -> tuple[str, ...]:
+        """Channel names of an AOV role.
+
+        Raises
+        ------
+        ChannelError
+            If the image has no channels for the role; the message lists the
+            channels present.
+        """
+        names = self.meta.roles.get(role)
+        if not names:
+            raise ChannelError(
+                f"no '{role}' AOV{self._where()}; channels present: {self._present()}"
+                f" (name the channel with --aov {role}=CHANNEL or the Read node's 'aovs' knob)"
+            )
+        return names
+
+    def role_stack(self, role: str, count: int | None = None) -> np.ndarray:
+        """The role's channels stacked channel-last, ``(H, W, C)`` float32.
+
+        Parameters
+        ----------
+        role : str
+            Role name.
+        count : int, optional
+            Use only the first ``count`` channels (e.g. 3 of R,G,B,A).
+        """
+        names = self.role(role)
+        if count is not None:
+            if len(names) < count:
+                raise ChannelError(
+                    f"'{role}' AOV{self._where()} has {len(names)} channels {list(names)}, need {count}"
+                )
+            names = names[:count]
+        return self.stack(names)
+
+    def role_plane(self, role: str) -> np.ndarray:
+        """The first channel of a role as an ``(H, W)`` float32 plane."""
+        return self._channels[self.role(role)[0]]
+
+    # -- building ------------------------------------------------------------
+    def stack(self, names: Iterable[str]) -> np.ndarray:
+        """Stack channels channel-last into a new ``(H, W, C)`` float32 array."""
+        names = list(names)
+        planes = [self[n] for n in names]
+        if not planes:
+            return np.zeros(self.shape + (0,), np.float32)
+        return np.stack(planes, axis=-1)
+
+    def with_channels(
+        self,
+        channels: Mapping[str, np.ndarray],
+        *,
+        roles: Mapping[str, Iterable[str]] | None = None,
+        drop: Iterable[str] = (),
+        meta: ImageMeta | None = None,
+    ) -> "Image":
+        """A new image: these channels added or replaced, the others passed through.
+
+        Parameters
+        ----------
+        channels : mapping of str to ndarray
+            New or replacing ``(H, W)`` planes.
+        roles : mapping, optional
+            Roles to set or replace (role -> channel names).
+        drop : iterable of str
+            Channels to remove.
+        meta : ImageMeta, optional
+            Metadata to start from instead of this image's.
+        """
+        drop = set(drop)
+        merged = {k: v for k, v in self._channels.items() if k not in drop}
+        merged.update(channels)
+        base = meta or self.meta
+        if roles:
+            r = dict(base.roles)
+            r.update({k: tuple(v) for k, v in roles.items()})
+            base = base.evolve(roles=r)
+        return Image(merged, base)
+
+    def select(self, names: Iterable[str]) -> "Image":
+        """A new image with only these channels (in this order)."""
+        return Image({n: self[n] for n in names}, self.meta)
+
+    def with_meta(self, **changes: Any) -> "Image":
+        """The same planes with metadata fields changed."""
+        return Image(self._channels, self.meta.evolve(**changes))
+
+    # -- helpers -------------------------------------------------------------
+    def _where(self) -> str:
+        bits = []
+        if self.meta.source:
+            bits.append(self.meta.source)
+        if self.meta.frame is not None:
+            bits.append(f"frame {self.meta.frame}")
+        return f" in {', '.join(bits)}" if bits else ""
+
+    def _present(self) -> str:
+        names = list(self.meta.available or self._channels)
+        if not names:
+            return "(none)"
+        if len(names) > 40:
+            return ", ".join(names[:40]) + f", ... ({len(names)} in all)"
+        return ", ".join(names)

@@ -1,0 +1,475 @@
+"""Read a render's AOVs into an :class:`~npr_comp.image.Image`, and describe files.
+
+:func:`read_aovs` is what the Read node calls: it resolves a frame pattern,
+probes the EXR headers, detects AOV roles (:func:`~npr_comp.io.roles.detect_roles`),
+reads only the channels needed (:func:`~npr_comp.io.exr.read_exr`), builds
+the camera from the header (:func:`~npr_comp.camera.camera_from_attributes`)
+and records the conventions it resolved in :class:`~npr_comp.image.ImageMeta`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from ..camera import camera_from_attributes, view_vectors, world_to_camera_normals
+from ..errors import ChannelError, InputError, ParamError, SequenceError
+from ..image import ROLES, Camera, Image, ImageMeta
+from ..ops.depth import parse_depth_background
+from .exr import ExrInfo, probe_exr, read_exr
+from .images import FORMATS as IMAGE_FORMATS
+from .images import read_image
+from .roles import detect_roles
+from .sequence import frame_path, parse_pattern
+
+__all__ = ["NORMAL_SPACES", "read_aovs", "resolve_path", "describe"]
+
+#: Accepted ``normal_space`` values.
+NORMAL_SPACES = ("auto", "camera", "world", "unknown")
+
+_EXR_MAGIC = b"\x76\x2f\x31\x01"
+_BLENDER_NORMAL = re.compile(r".+\.Normal\.[XYZ]")
+# Header attributes that describe the file rather than this one view's image.
+_DROP_ATTRS = {"multiView"}
+# Pixels sampled per axis at most by the normal-space facing test.
+_FACING_SAMPLES = 256
+
+
+def resolve_path(path: str | os.PathLike[str], frame: int | None = None) -> str:
+    """The file to read: ``path`` itself, or a frame of a pattern.
+
+    An existing file is taken as is. Otherwise a frame token in the file name
+    (``####``, ``%04d``, ``@@@@``, ``$F4``, see :mod:`npr_comp.io.sequence`)
+    is replaced by ``frame``.
+
+    Raises
+    ------
+    SequenceError
+        If the path is a pattern and ``frame`` is None, or the pattern is bad.
+
+    Examples
+    --------
+    >>> resolve_path("/renders/shot.####.exr", 12)
+    '/renders/shot.0012.exr'
+    """
+    text = os.fspath(path)
+    if os.path.exists(text):
+        return text
+    pattern = parse_pattern(text)
+    if not pattern.is_sequence:
+        return text
+    if frame is None:
+        raise SequenceError(f"{text}: is a frame pattern; give the frame to read (e.g. frame=1)")
+    return frame_path(text, frame)
+
+
+def _is_exr(path: str) -> bool:
+    ext = os.path.splitext(path)[1].lower()
+    if ext == ".exr":
+        return True
+    if ext in IMAGE_FORMATS:
+        return False
+    try:
+        with open(path, "rb") as f:
+            return f.read(4) == _EXR_MAGIC
+    except OSError:
+        return False
+
+
+def _names(items: Iterable[str] | str | None) -> list[str]:
+    if items is None:
+        return []
+    if isinstance(items, str):
+        items = items.split(",")
+    return [s.strip() for s in items if s and s.strip()]
+
+
+def _check_roles(roles: Sequence[str], what: str) -> None:
+    unknown = [r for r in roles if r not in ROLES]
+    if unknown:
+        raise ParamError(f"unknown AOV role {', '.join(repr(u) for u in unknown)} in {what}: expected one of {', '.join(ROLES)}")
+
+
+def _present(names: Sequence[str]) -> str:
+    if not names:
+        return "(none)"
+    if len(names) > 40:
+        return ", ".join(names[:40]) + f", ... ({len(names)} in all)"
+    return ", ".join(names)
+
+
+def _missing_roles(source: str, missing: Sequence[str], names: Sequence[str], view: str | None) -> ChannelError:
+    where = f" (view '{view}')" if view else ""
+    what = "AOV" if len(missing) == 1 else "AOVs"
+    return ChannelError(
+        f"{source}: no {', '.join(repr(m) for m in missing)} {what}{where}; channels present: {_present(names)}"
+        f" (name the channels with --aov ROLE=CHANNEL or the Read node's 'aovs' knob)"
+    )
+
+
+def read_aovs(
+    path: str | os.PathLike[str],
+    frame: int | None = None,
+    *,
+    roles: Iterable[str] | None = None,
+    channels: Iterable[str] | None = None,
+    require: Iterable[str] = (),
+    view: str | None = None,
+    aovs: Mapping[str, str | Sequence[str]] | None = None,
+    depth_background: str = "auto",
+    normal_space: str = "auto",
+    fill: float = 0.0,
+    info: ExrInfo | None = None,
+) -> Image:
+    """Read a render's AOVs (one frame, one view) as an :class:`~npr_comp.image.Image`.
+
+    Parameters
+    ----------
+    path : str or path-like
+        An EXR (any extension, recognised by its magic number) or a PNG /
+        TIFF / JPEG file, or a frame pattern (``shot.####.exr``, ``%04d``,
+        ``@@@@``, ``$F4``) completed with ``frame``.
+    frame : int, optional
+        The frame (substituted into a pattern; recorded in the metadata).
+    roles : iterable of str, optional
+        Read only the channels of these roles (those present).
+    channels : iterable of str, optional
+        Read these channels too (names in the view's namespace).
+        With ``roles`` and ``channels`` both None every channel of the view
+        is read.
+    require : iterable of str
+        Roles that must be present (their channels are read).
+    view : str, optional
+        Stereo view; None for the hero view.
+    aovs : mapping, optional
+        Role overrides for :func:`~npr_comp.io.roles.detect_roles`.
+    depth_background : str
+        ``"auto"``, ``"zero"``, ``"inf"``, ``"far"`` or a number string;
+        recorded for :func:`~npr_comp.ops.depth.canonical_depth` (depth is
+        read as stored).
+    normal_space : str
+        ``"camera"``, ``"world"``, ``"unknown"`` or ``"auto"``, resolved as:
+
+        1. the header attribute ``npr:normalSpace`` (``camera``/``world``) if present;
+        2. ``"world"`` for Blender normals (``<layer>.Normal.X/Y/Z``, Blender's
+           Normal pass is world space);
+        3. if the normals were read and the camera has ``worldToCamera``:
+           the interpretation (as stored, or rotated from world to camera
+           space) under which more valid normals face the camera
+           (``n . V > 0``, with V towards the eye; a sample of at most
+           256x256 pixels);
+        4. otherwise ``"camera"``.
+    fill : float
+        Value of pixels outside a part's data window.
+    info : ExrInfo, optional
+        Headers already probed for this file.
+
+    Returns
+    -------
+    Image
+        Display-window-sized float32 planes; ``meta`` holds the roles (only
+        those whose channels were all read), frame, camera, attributes (of
+        the view's first part; ``multiView`` dropped), display origin, pixel
+        aspect, the validated ``depth_background``, the resolved
+        ``normal_space``, the source path and the view.
+
+    Raises
+    ------
+    ParamError
+        Unknown role, ``depth_background`` or ``normal_space``.
+    ChannelError
+        A required role or requested channel is absent (lists the channels).
+    InputError
+        Missing or unreadable file, unknown view.
+    SequenceError
+        A pattern without ``frame``.
+
+    Examples
+    --------
+    >>> import numpy as np, os, tempfile
+    >>> from npr_comp.io.exr import write_exr
+    >>> d = tempfile.mkdtemp()
+    >>> z = np.full((2, 3), 4.0)
+    >>> write_exr(os.path.join(d, "shot.0007.exr"), {"R": z, "G": z, "B": z, "Z": z})
+    >>> img = read_aovs(os.path.join(d, "shot.####.exr"), 7, roles=["depth"])
+    >>> img.names, dict(img.meta.roles), img.meta.frame
+    (('Z',), {'depth': ('Z',)}, 7)
+    """
+    if normal_space not in NORMAL_SPACES:
+        raise ParamError(f"unknown normal_space {normal_space!r}: expected one of {', '.join(NORMAL_SPACES)}")
+    parse_depth_background(depth_background)  # validate
+    depth_bg = depth_background.strip().lower() if isinstance(depth_background, str) else str(float(depth_background))
+    role_list = list(dict.fromkeys(_names(roles))) if roles is not None else None
+    require_list = list(dict.fromkeys(_names(require)))
+    _check_roles(role_list or [], "roles")
+    _check_roles(require_list, "require")
+    chan_list = _names(channels) if channels is not None else None
+
+    source = resolve_path(path, frame)
+    if not os.path.exists(source):
+        raise InputError(f"{source}: no such file")
+    if not _is_exr(source):
+        if os.path.splitext(source)[1].lower() not in IMAGE_FORMATS:
+            raise InputError(
+                f"{source}: unsupported file type: expected an OpenEXR file or one of {', '.join(IMAGE_FORMATS)}"
+            )
+        return _read_flat(source, frame, role_list, chan_list, require_list, view, aovs, depth_bg, normal_space)
+
+    if info is None:
+        info = probe_exr(source)
+    mapping = info.view_channels(view)
+    names = list(mapping)
+    all_roles = detect_roles(names, aovs)
+    missing = [r for r in require_list if r not in all_roles]
+    if missing:
+        raise _missing_roles(source, missing, names, view or info.hero)
+    if role_list is None and chan_list is None:
+        selected = names
+    else:
+        selected = []
+        for r in (role_list or []) + require_list:
+            selected += all_roles.get(r, ())
+        selected += chan_list or []
+        selected = list(dict.fromkeys(selected))
+    planes = read_exr(source, channels=selected, view=view, fill=fill, info=info)
+    got_roles = {r: c for r, c in all_roles.items() if all(ch in planes for ch in c)}
+
+    view_parts = [p.index for p in info.parts if info.views and p.view == (view or info.hero)]
+    attr_part = view_parts[0] if view_parts else 0
+    attrs = {k: v for k, v in info.parts[attr_part].attributes.items() if k not in _DROP_ATTRS}
+    camera = camera_from_attributes(attrs)
+    pixel_aspect = _pixel_aspect(attrs.get("pixelAspectRatio"))
+    space = _resolve_normal_space(normal_space, attrs, got_roles.get("normal", ()), planes, camera, pixel_aspect)
+    meta = ImageMeta(
+        roles=got_roles,
+        frame=frame,
+        camera=camera,
+        attributes=attrs,
+        display_origin=(info.display_window[0], info.display_window[1]),
+        pixel_aspect=pixel_aspect,
+        depth_background=depth_bg,
+        normal_space=space,
+        source=source,
+        view=view or info.hero,
+    )
+    return Image(planes, meta)
+
+
+def _pixel_aspect(value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return 1.0
+    return v if math.isfinite(v) and v > 0 else 1.0
+
+
+def _resolve_normal_space(
+    requested: str,
+    attrs: Mapping[str, Any],
+    normal: Sequence[str],
+    planes: Mapping[str, np.ndarray],
+    camera: Camera | None,
+    pixel_aspect: float,
+) -> str:
+    if requested != "auto":
+        return requested
+    declared = attrs.get("npr:normalSpace")
+    if isinstance(declared, str) and declared.strip().lower() in ("camera", "world"):
+        return declared.strip().lower()
+    if normal and all(_BLENDER_NORMAL.fullmatch(c) for c in normal):
+        return "world"
+    if len(normal) == 3 and camera is not None and camera.world_to_camera is not None:
+        return _facing_vote(np.stack([planes[c] for c in normal], axis=-1), camera, pixel_aspect)
+    return "camera"
+
+
+def _facing_vote(n: np.ndarray, camera: Camera, pixel_aspect: float) -> str:
+    """'world' if rotating the normals into camera space makes more of them face the eye."""
+    h, w = n.shape[:2]
+    step = max(1, -(-max(h, w) // _FACING_SAMPLES))
+    v = view_vectors((h, w), camera, pixel_aspect=pixel_aspect)[::step, ::step]
+    ns = n[::step, ::step].astype(np.float64)
+    length = np.linalg.norm(ns, axis=-1)
+    valid = np.isfinite(length) & (length > 1e-3)
+    if not valid.any():
+        return "camera"
+    as_camera = np.count_nonzero((np.sum(ns * v, axis=-1) > 0) & valid)
+    rotated = world_to_camera_normals(ns, camera)
+    as_world = np.count_nonzero((np.sum(rotated * v, axis=-1) > 0) & valid)
+    return "world" if as_world > as_camera else "camera"
+
+
+def _read_flat(
+    source: str,
+    frame: int | None,
+    roles: list[str] | None,
+    channels: list[str] | None,
+    require: list[str],
+    view: str | None,
+    aovs: Mapping[str, Any] | None,
+    depth_bg: str,
+    normal_space: str,
+) -> Image:
+    """PNG / TIFF / JPEG: channels R,G,B[,A], role beauty."""
+    if view is not None:
+        raise InputError(f"{source}: no view '{view}': the file is not multi-view (read it with view=None)")
+    a = read_image(source)
+    c = a.shape[2]
+    if c == 1:
+        planes = {"R": a[..., 0], "G": a[..., 0], "B": a[..., 0]}
+    elif c == 2:
+        planes = {"R": a[..., 0], "G": a[..., 0], "B": a[..., 0], "A": a[..., 1]}
+    else:
+        planes = {n: a[..., i] for i, n in enumerate("RGBA"[: min(c, 4)])}
+    names = list(planes)
+    all_roles = detect_roles(names, aovs)
+    missing = [r for r in require if r not in all_roles]
+    if missing:
+        raise _missing_roles(source, missing, names, None)
+    if roles is not None or channels is not None:
+        wanted: list[str] = []
+        for r in (roles or []) + require:
+            wanted += all_roles.get(r, ())
+        absent = [ch for ch in channels or [] if ch not in planes]
+        if absent:
+            raise ChannelError(f"{source}: no channel {', '.join(repr(x) for x in absent)}; channels present: {_present(names)}")
+        wanted += channels or []
+        planes = {n: planes[n] for n in dict.fromkeys(wanted)}
+    meta = ImageMeta(
+        roles={r: ch for r, ch in all_roles.items() if all(x in planes for x in ch)},
+        frame=frame,
+        camera=None,
+        attributes={},
+        depth_background=depth_bg,
+        normal_space="camera" if normal_space == "auto" else normal_space,
+        source=source,
+        view=None,
+    )
+    return Image(planes, meta)
+
+
+# ---------------------------------------------------------------------------
+# describe
+# ---------------------------------------------------------------------------
+_NOTABLE = (
+    "owner", "comments", "capDate", "software", "framesPerSecond", "timeCode",
+    "pixelAspectRatio", "screenWindowCenter", "screenWindowWidth", "lineOrder",
+    "chromaticities", "npr:normalSpace", "npr:near", "npr:far", "npr:yfov", "npr:projection",
+)
+
+
+def _fmt_value(v: Any) -> str:
+    if isinstance(v, np.ndarray):
+        if v.shape == (4, 4):
+            return "[" + "; ".join(" ".join(f"{x:.4g}" for x in row) for row in v) + "]"
+        return "(" + ", ".join(f"{x:.6g}" if isinstance(x, float) else str(x) for x in v.ravel().tolist()) + ")"
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    s = str(v)
+    return s if len(s) <= 120 else s[:117] + "..."
+
+
+def _fmt_window(win: tuple[int, int, int, int]) -> str:
+    x0, y0, x1, y1 = win
+    return f"({x0},{y0})-({x1},{y1}) {x1 - x0 + 1}x{y1 - y0 + 1}"
+
+
+def describe(path: str | os.PathLike[str]) -> str:
+    """A human-readable summary of an image file (``npr-comp info FILE``).
+
+    Lists the file, every part (index, name, view, storage, compression,
+    data and display windows, channels with pixel types), the views with
+    the hero marked, the detected AOV roles per view, the camera if any and
+    notable header attributes. Non-EXR files get their size, channels and
+    format.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    str
+        Several lines, no trailing newline.
+
+    Raises
+    ------
+    InputError
+        If the file is missing or unreadable.
+
+    Examples
+    --------
+    >>> import numpy as np, os, tempfile
+    >>> from npr_comp.io.exr import write_exr
+    >>> p = os.path.join(tempfile.mkdtemp(), "a.exr")
+    >>> write_exr(p, {"Z": np.ones((2, 3))})
+    >>> print(describe(p))  # doctest: +ELLIPSIS
+    file: .../a.exr
+    parts: 1
+      part 0: scanline, zip, data (0,0)-(2,1) 3x2, display (0,0)-(2,1) 3x2
+        channels (1): Z half
+    roles: depth=Z
+    ...
+    """
+    source = os.fspath(path)
+    if not os.path.exists(source):
+        raise InputError(f"{source}: no such file")
+    if not _is_exr(source):
+        a = read_image(source)
+        h, w, c = a.shape
+        return "\n".join([f"file: {source}", f"size: {w}x{h}, {c} channels", "roles: beauty=" + ",".join("RGBA"[: min(c, 4)])])
+    info = probe_exr(source)
+    lines = [f"file: {source}", f"parts: {len(info.parts)}"]
+    for p in info.parts:
+        bits = [f"part {p.index}:"]
+        if p.name:
+            bits.append(f"'{p.name}'")
+        if p.view:
+            bits.append(f"view {p.view}")
+        head = " ".join(bits)
+        lines.append(
+            f"  {head} {p.storage}, {p.compression}, data {_fmt_window(p.data_window)}, display {_fmt_window(p.display_window)}"
+        )
+        chans = []
+        for c in p.channels:
+            s = f"{c.name} {c.pixel_type}"
+            if c.x_sampling > 1 or c.y_sampling > 1:
+                s += f" ({c.x_sampling}x{c.y_sampling} subsampled)"
+            chans.append(s)
+        lines.append(f"    channels ({len(chans)}): " + ", ".join(chans))
+    views: list[str | None] = list(info.views) or [None]
+    if info.views:
+        lines.append("views: " + ", ".join(f"{v} (hero)" if i == 0 else v for i, v in enumerate(info.views)))
+    for v in views:
+        roles = detect_roles(list(info.view_channels(v)))
+        text = "; ".join(f"{r}={','.join(c)}" for r, c in roles.items()) or "(none detected)"
+        lines.append(f"roles{f' [{v}]' if v else ''}: {text}")
+    attrs = info.parts[0].attributes
+    camera = camera_from_attributes(attrs)
+    if camera is None:
+        lines.append("camera: none")
+    else:
+        bits = [camera.projection]
+        if camera.yfov is not None:
+            bits.append(f"yfov {math.degrees(camera.yfov):.3f} deg")
+        if camera.near is not None or camera.far is not None:
+            bits.append(f"near {camera.near} far {camera.far}")
+        bits.append("worldToCamera" if camera.world_to_camera is not None else "no worldToCamera")
+        bits.append("worldToNDC" if camera.world_to_ndc is not None else "no worldToNDC")
+        lines.append("camera: " + ", ".join(bits))
+        if camera.world_to_camera is not None:
+            eye = np.linalg.inv(camera.world_to_camera)[:3, 3]
+            lines.append("  eye (world): " + _fmt_value(eye))
+    notable = [(k, attrs[k]) for k in _NOTABLE if k in attrs]
+    if notable:
+        lines.append("attributes:")
+        lines += [f"  {k}: {_fmt_value(v)}" for k, v in notable]
+    others = sorted(k for k in attrs if k not in _NOTABLE and k not in ("worldToCamera", "worldToNDC", "multiView"))
+    if others:
+        lines.append("other attributes: " + ", ".join(others))
+    return "\n".join(lines)

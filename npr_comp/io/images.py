@@ -1,0 +1,293 @@
+"""Non-EXR image files (PNG, TIFF, JPEG) through OpenImageIO, and sRGB coding.
+
+Pixels in npr_comp are linear float32. Writers convert to display values
+only at the end: integer outputs (8/16-bit PNG, TIFF, JPEG) are sRGB-encoded
+with the exact IEC 61966-2-1 transfer function (alpha stays linear),
+clipped to ``[0, 1]`` and rounded; NaN becomes 0, so **outputs never carry
+NaN**. Float outputs (32-bit TIFF, EXR) stay linear.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+import OpenImageIO as oiio
+
+from ..errors import InputError, ParamError
+from .atomic import atomic_write
+from .exr import write_exr
+
+__all__ = ["FORMATS", "srgb_encode", "srgb_decode", "write_image", "read_image"]
+
+#: Extension -> (allowed bit depths, default bit depth).
+FORMATS: dict[str, tuple[tuple[int, ...], int]] = {
+    ".png": ((8, 16), 8),
+    ".tif": ((8, 16, 32), 16),
+    ".tiff": ((8, 16, 32), 16),
+    ".jpg": ((8,), 8),
+    ".jpeg": ((8,), 8),
+    ".exr": ((16, 32), 16),
+}
+
+_INT_TYPES = {8: ("uint8", np.uint8, 255.0), 16: ("uint16", np.uint16, 65535.0)}
+
+
+def srgb_encode(x: np.ndarray | float) -> np.ndarray:
+    """Linear -> sRGB-encoded values (IEC 61966-2-1 OETF).
+
+    ``12.92 x`` for ``x <= 0.0031308``, else ``1.055 x**(1/2.4) - 0.055``;
+    negative values encode as ``12.92 x`` (no clipping here).
+
+    Parameters
+    ----------
+    x : array_like
+        Linear values.
+
+    Returns
+    -------
+    ndarray
+        float32 (float64 inputs stay float64).
+
+    Examples
+    --------
+    >>> srgb_encode(np.array([0.0, 0.0031308, 0.18, 1.0])).round(6).tolist()
+    [0.0, 0.04045, 0.461356, 1.0]
+    """
+    a = np.asarray(x)
+    a = a.astype(np.float64 if a.dtype == np.float64 else np.float32, copy=False)
+    with np.errstate(invalid="ignore", over="ignore"):
+        hi = 1.055 * np.power(np.maximum(a, 0.0031308), 1 / 2.4) - 0.055
+        return np.where(a <= 0.0031308, 12.92 * a, hi).astype(a.dtype, copy=False)
+
+
+def srgb_decode(v: np.ndarray | float) -> np.ndarray:
+    """sRGB-encoded -> linear values (inverse of :func:`srgb_encode`).
+
+    ``v / 12.92`` for ``v <= 0.04045``, else ``((v + 0.055) / 1.055)**2.4``.
+    (The standard's two thresholds, 0.04045 and 12.92 * 0.0031308 =
+    0.0404499, differ slightly, so round trips near the knee are exact to
+    about 3e-8, not to machine precision.)
+
+    Parameters
+    ----------
+    v : array_like
+        Encoded values.
+
+    Returns
+    -------
+    ndarray
+        float32 (float64 inputs stay float64).
+
+    Examples
+    --------
+    >>> srgb_decode(np.array([0.0, 0.04045, 0.5, 1.0])).round(6).tolist()
+    [0.0, 0.003131, 0.214041, 1.0]
+    """
+    a = np.asarray(v)
+    a = a.astype(np.float64 if a.dtype == np.float64 else np.float32, copy=False)
+    with np.errstate(invalid="ignore", over="ignore"):
+        hi = np.power((np.maximum(a, 0.04045) + 0.055) / 1.055, 2.4)
+        return np.where(a <= 0.04045, a / 12.92, hi).astype(a.dtype, copy=False)
+
+
+def _ext(path: str) -> str:
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in FORMATS:
+        shown = ext or "(none)"
+        raise InputError(
+            f"{path}: unsupported image extension {shown}: expected one of {', '.join(FORMATS)}"
+        )
+    return ext
+
+
+def _as_hwc(pixels: np.ndarray) -> np.ndarray:
+    a = np.asarray(pixels, dtype=np.float32)
+    if a.ndim == 2:
+        a = a[:, :, None]
+    if a.ndim != 3 or a.shape[0] < 1 or a.shape[1] < 1 or not 1 <= a.shape[2] <= 4:
+        raise ParamError(f"pixels must be (H, W) or (H, W, C) with 1 <= C <= 4, got shape {np.shape(pixels)}")
+    return a
+
+
+def _alpha_index(channels: int) -> int | None:
+    return {2: 1, 4: 3}.get(channels)
+
+
+def write_image(
+    path: str | os.PathLike[str],
+    pixels: np.ndarray,
+    *,
+    bits: int | None = None,
+    srgb: bool | None = None,
+    compression: str | None = None,
+) -> None:
+    """Write linear float pixels to an image file, atomically.
+
+    The format comes from the extension:
+
+    ========== ============ ======= ==============================
+    extension  bits         default notes
+    ========== ============ ======= ==============================
+    .png       8, 16        8       grey, grey+alpha, RGB, RGBA
+    .tif/.tiff 8, 16, 32    16      32 = float, linear
+    .jpg/.jpeg 8            8       RGB or grey only: alpha dropped
+    .exr       16, 32       16      half / float; via write_exr
+    ========== ============ ======= ==============================
+
+    Parameters
+    ----------
+    path : str or path-like
+        Output file; missing directories are created.
+    pixels : ndarray
+        ``(H, W)`` or ``(H, W, C)`` linear values, ``C`` in 1..4 (grey,
+        grey+alpha, RGB, RGBA). EXR channels are named ``Y`` / ``Y,A`` /
+        ``R,G,B`` / ``R,G,B,A``.
+    bits : int, optional
+        Bit depth (see the table).
+    srgb : bool, optional
+        sRGB-encode colour channels (never alpha). Default: True for integer
+        outputs, False for float outputs.
+    compression : str, optional
+        Codec: an EXR compression for .exr (default ``zip``), else
+        OpenImageIO's ``compression`` attribute (e.g. ``"lzw"`` for TIFF,
+        ``"jpeg:90"`` for JPEG quality).
+
+    Raises
+    ------
+    InputError
+        Unsupported extension (lists the supported ones) or a write failure.
+    ParamError
+        Bad shape or bit depth.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> p = os.path.join(tempfile.mkdtemp(), "a.png")
+    >>> write_image(p, np.array([[0.0, 0.18, 1.0, np.nan]]))
+    >>> [round(float(v), 4) for v in read_image(p, linearize=False)[0, :, 0]]
+    [0.0, 0.4627, 1.0, 0.0]
+    """
+    path = os.fspath(path)
+    ext = _ext(path)
+    allowed, default = FORMATS[ext]
+    bits = default if bits is None else int(bits)
+    if bits not in allowed:
+        raise ParamError(f"{path}: {ext} supports {', '.join(map(str, allowed))} bits, got {bits}")
+    a = _as_hwc(pixels)
+    if ext in (".jpg", ".jpeg") and a.shape[2] in (2, 4):
+        a = a[:, :, : a.shape[2] - 1]  # drop alpha: JPEG has none
+    alpha = _alpha_index(a.shape[2])
+    is_float = bits == 32 or ext == ".exr"
+    encode = (not is_float) if srgb is None else bool(srgb)
+    if encode:
+        a = a.copy()
+        colour = [c for c in range(a.shape[2]) if c != alpha]
+        a[..., colour] = srgb_encode(np.nan_to_num(a[..., colour], nan=0.0))
+    if ext == ".exr":
+        names = {1: ["Y"], 2: ["Y", "A"], 3: ["R", "G", "B"], 4: ["R", "G", "B", "A"]}[a.shape[2]]
+        write_exr(
+            path,
+            {n: a[..., i] for i, n in enumerate(names)},
+            pixel_type="float" if bits == 32 else "half",
+            compression=compression or "zip",
+        )
+        return
+    if is_float:
+        data = np.ascontiguousarray(a, dtype=np.float32)
+        fmt = "float"
+    else:
+        fmt, dtype, scale = _INT_TYPES[bits]
+        data = np.rint(np.clip(np.nan_to_num(a, nan=0.0), 0.0, 1.0) * scale).astype(dtype)
+    h, w, c = data.shape
+    spec = oiio.ImageSpec(w, h, c, fmt)
+    if alpha is not None:
+        spec.alpha_channel = alpha
+    spec.attribute("oiio:ColorSpace", "sRGB" if encode else "linear")
+    if compression:
+        spec.attribute("compression", compression)
+    with atomic_write(path) as tmp:
+        out = oiio.ImageOutput.create(tmp)
+        if out is None:
+            raise InputError(f"{path}: cannot write image: {_msg(oiio.geterror())}")
+        try:
+            if not out.open(tmp, spec):
+                raise InputError(f"{path}: cannot write image: {_msg(out.geterror())}")
+            if not out.write_image(data):
+                raise InputError(f"{path}: cannot write image: {_msg(out.geterror())}")
+        finally:
+            out.close()
+
+
+def _msg(text: Any) -> str:
+    s = " ".join(str(text).split())
+    return s or "unknown error"
+
+
+def read_image(path: str | os.PathLike[str], *, linearize: bool | None = None) -> np.ndarray:
+    """Read an image file (first subimage) as float32 ``(H, W, C)``.
+
+    Parameters
+    ----------
+    path : str or path-like
+        Any format OpenImageIO reads (PNG, TIFF, JPEG, EXR, ...).
+    linearize : bool, optional
+        sRGB-decode the colour channels (never alpha). Default: True for
+        8/16-bit integer sources, False for float sources.
+
+    Returns
+    -------
+    ndarray
+        ``(H, W, C)`` float32; integer sources are scaled to ``[0, 1]``.
+
+    Raises
+    ------
+    InputError
+        ``"<path>: no such file"`` or ``"<path>: cannot read image: <reason>"``.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> p = os.path.join(tempfile.mkdtemp(), "a.tif")
+    >>> write_image(p, np.full((2, 2, 3), 0.25))
+    >>> img = read_image(p)
+    >>> img.shape, img.dtype, round(float(img[0, 0, 0]), 4)
+    ((2, 2, 3), dtype('float32'), 0.25)
+    """
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise InputError(f"{path}: no such file")
+    try:
+        inp = oiio.ImageInput.open(path)
+        if inp is None:
+            raise InputError(f"{path}: cannot read image: {_msg(oiio.geterror())}")
+        try:
+            spec = inp.spec()
+            if spec.deep:
+                raise InputError(f"{path}: cannot read image: deep images are not supported")
+            if not (0 < spec.width <= 65536 and 0 < spec.height <= 65536 and 0 < spec.nchannels <= 64):
+                raise InputError(
+                    f"{path}: cannot read image: absurd size {spec.width}x{spec.height}x{spec.nchannels}"
+                )
+            data = inp.read_image(0, 0, 0, spec.nchannels, "float")
+            if data is None:
+                raise InputError(f"{path}: cannot read image: {_msg(inp.geterror())}")
+            alpha = spec.alpha_channel
+            integer = spec.format.basetype in (
+                oiio.UINT8, oiio.INT8, oiio.UINT16, oiio.INT16
+            )
+        finally:
+            inp.close()
+    except InputError:
+        raise
+    except Exception as e:
+        raise InputError(f"{path}: cannot read image: {_msg(e) if str(e) else type(e).__name__}") from None
+    a = np.asarray(data, dtype=np.float32)
+    if a.ndim == 2:
+        a = a[:, :, None]
+    a = np.ascontiguousarray(a.reshape(spec.height, spec.width, spec.nchannels))
+    if (integer if linearize is None else linearize):
+        colour = [c for c in range(a.shape[2]) if c != alpha]
+        a[..., colour] = srgb_decode(a[..., colour])
+    return a

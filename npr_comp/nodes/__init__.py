@@ -1,0 +1,1 @@
+"""Node types, one module per family; every module here is imported by the registry."""

@@ -1,0 +1,200 @@
+"""Helpers shared by node wrappers: getting AOVs out of an Image in the
+conventions the ops expect, and putting RGBA results back.
+
+Not a node module (its name starts with ``_``, so the registry skips it).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ..camera import world_to_camera_normals
+from ..errors import ChannelError, ParamError
+from ..image import Image
+from ..ops.depth import canonical_depth
+
+__all__ = [
+    "get_rgba",
+    "with_rgba",
+    "get_depth",
+    "get_normals",
+    "get_ids",
+    "with_matte",
+    "lights_of",
+    "light_direction",
+    "foreground_ids",
+    "RGBA",
+]
+
+RGBA = ("R", "G", "B", "A")
+
+
+def get_rgba(img: Image, *, default: tuple[float, float, float, float] | None = None) -> np.ndarray:
+    """The beauty as ``(H, W, 4)`` float32 (alpha 1 when the beauty has none).
+
+    Parameters
+    ----------
+    img : Image
+        Input image.
+    default : tuple of 4 float, optional
+        Colour to use when the image has no beauty (else ChannelError).
+    """
+    if not img.has_role("beauty"):
+        if default is None:
+            img.role("beauty")  # raises with the channels present
+        h, w = img.shape
+        return np.broadcast_to(np.asarray(default, np.float32), (h, w, 4)).copy()
+    names = img.role("beauty")
+    h, w = img.shape
+    out = np.empty((h, w, 4), np.float32)
+    n = min(len(names), 4)
+    for i in range(n):
+        out[..., i] = img[names[i]]
+    if n == 1:  # grey beauty
+        out[..., 1] = out[..., 0]
+        out[..., 2] = out[..., 0]
+    if n < 4:
+        out[..., 3] = 1.0
+    return out
+
+
+def with_rgba(img: Image, rgba: np.ndarray) -> Image:
+    """``img`` with R,G,B,A replaced by ``rgba`` ``(H, W, 4)`` and the beauty role pointing at them.
+
+    The previous beauty channels are dropped when they had other names
+    (e.g. ``ViewLayer.Combined.R``), so exactly one beauty remains.
+    """
+    old = set(img.meta.roles.get("beauty", ())) - set(RGBA)
+    planes = {c: np.ascontiguousarray(rgba[..., i]) for i, c in enumerate(RGBA)}
+    return img.with_channels(planes, roles={"beauty": RGBA}, drop=old)
+
+
+def with_matte(img: Image, name: str, matte: np.ndarray, role: str | None = None) -> Image:
+    """``img`` with a matte channel added (passthrough of everything else)."""
+    roles = None
+    if role is not None:
+        names = tuple(n for n in img.meta.roles.get(role, ()) if n != name) + (name,)
+        roles = {role: names}
+    return img.with_channels({name: np.asarray(matte, np.float32)}, roles=roles)
+
+
+def get_depth(img: Image) -> np.ndarray:
+    """Canonical depth ``(H, W)`` float32: background at +inf (the Read's policy)."""
+    z = img.role_plane("depth")
+    far = img.meta.camera.far if img.meta.camera is not None else None
+    policy = img.meta.depth_background
+    if policy == "far" and far is None:
+        raise ChannelError("depth_background 'far' needs the camera's far plane (npr:far), which the file lacks")
+    return canonical_depth(z, background=policy, far=far)
+
+
+def get_normals(img: Image, *, space: str = "camera") -> np.ndarray:
+    """Normals ``(H, W, 3)`` float32 in ``space`` (camera space by default).
+
+    World-space normals are rotated into camera space with the image's
+    camera; without a camera that is an error naming what is missing.
+    """
+    n = img.role_stack("normal", 3)
+    have = img.meta.normal_space
+    if space == "camera" and have == "world":
+        if img.meta.camera is None or img.meta.camera.world_to_camera is None:
+            raise ChannelError(
+                "the normals are in world space and the file has no worldToCamera matrix to bring them "
+                "into camera space (set the Read's normal_space, or use a file with camera metadata)"
+            )
+        return world_to_camera_normals(n, img.meta.camera)
+    return n
+
+
+def get_ids(img: Image) -> np.ndarray:
+    """Object ids ``(H, W)`` float32 (integers; NaN -> 0)."""
+    return np.nan_to_num(img.role_plane("id"), nan=0.0)
+
+
+def lights_of(img: Image) -> list[dict[str, Any]]:
+    """The lights described in the header attribute ``npr:lights`` (a JSON list).
+
+    Each entry: ``{"name", "type", "direction_camera": [x, y, z] (unit, towards the light),
+    "direction_world", "color", "intensity"}``; empty when the file has none.
+    """
+    raw = img.meta.attributes.get("npr:lights")
+    if not raw:
+        return []
+    try:
+        lights = json.loads(raw) if isinstance(raw, (str, bytes)) else raw
+    except ValueError:
+        return []
+    return [l for l in lights if isinstance(l, dict)] if isinstance(lights, list) else []
+
+
+def light_direction(img: Image, direction: Sequence[float] | None = None, *, space: str = "camera",
+                    light: str = "") -> np.ndarray:
+    """Unit vector towards the light, in camera space (matching :func:`get_normals`).
+
+    Parameters
+    ----------
+    img : Image
+        Image whose header may describe the lights (``npr:lights``) and camera.
+    direction : sequence of 3 float, optional
+        A direction given as a param (towards the light); empty/None: from the header.
+    space : str
+        ``"camera"`` or ``"world"``: the space ``direction`` is given in
+        (world needs the image's worldToCamera).
+    light : str
+        Name of the header light to use (default: the first).
+
+    Raises
+    ------
+    ChannelError
+        Neither a param nor header metadata gives a direction, or a world
+        direction without camera matrices.
+    """
+    if direction is not None and len(direction) > 0:
+        v = np.asarray(direction, np.float64)
+        if v.shape != (3,) or not np.all(np.isfinite(v)) or not np.linalg.norm(v) > 0:
+            raise ParamError(f"light direction must be 3 finite numbers, not all zero; got {list(direction)}")
+        if space == "world":
+            cam = img.meta.camera
+            if cam is None or cam.world_to_camera is None:
+                raise ChannelError("a world-space light direction needs the image's worldToCamera matrix")
+            v = np.asarray(cam.world_to_camera, np.float64)[:3, :3] @ v
+        elif space != "camera":
+            raise ParamError(f"light space must be camera or world, got '{space}'")
+        return (v / np.linalg.norm(v)).astype(np.float32)
+    lights = lights_of(img)
+    if light:
+        lights = [l for l in lights if l.get("name") == light] or lights
+        if not any(l.get("name") == light for l in lights):
+            raise ChannelError(f"no light '{light}' in the header; lights: {', '.join(str(l.get('name')) for l in lights_of(img)) or '(none)'}")
+    for l in lights:
+        d = l.get("direction_camera")
+        if d is not None and len(d) == 3:
+            v = np.asarray(d, np.float64)
+            n = np.linalg.norm(v)
+            if n > 0:
+                return (v / n).astype(np.float32)
+    raise ChannelError(
+        "no light direction: give the node's light direction knob, or use AOVs whose header describes "
+        "the lights (npr:lights, written by npr-comp render)"
+    )
+
+
+def foreground_ids(img: Image, ids: Sequence[int] | None = None) -> list[int] | None:
+    """Ids of foreground objects: the param if given, else the header's ``npr:foregroundIds``.
+
+    Returns None when neither says (callers then treat every object, id > 0, as foreground).
+    """
+    if ids:
+        return [int(i) for i in ids]
+    raw = img.meta.attributes.get("npr:foregroundIds")
+    if raw is None or raw == "":
+        return None
+    try:
+        vals = json.loads(raw) if isinstance(raw, (str, bytes)) else raw
+        return [int(i) for i in vals]
+    except (ValueError, TypeError):
+        return None

@@ -1,0 +1,190 @@
+"""Source and sink nodes: ``Read`` (EXR sequences and images) and ``Write``."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from ..camera import camera_attributes
+from ..errors import ChannelError, InputError
+from ..image import ROLES, Image
+from ..io import sequence
+from ..io.aovs import read_aovs
+from ..io.exr import probe_exr, write_exr
+from ..io.images import write_image
+from ..registry import ALL, Context, Input, Param, node
+
+DEPTH_BACKGROUND_DOC = (
+    "How background depth is recognised: auto (non-finite, <= 0 or >= 1e9: OpenEXR's 0, Blender's 1e10, inf), "
+    "zero, inf, far (>= the camera far plane), or a number (values at or beyond it)."
+)
+COMPRESSIONS = ("none", "rle", "zips", "zip", "piz", "pxr24", "b44", "b44a", "dwaa", "dwab")
+EXR_EXTS = (".exr", ".sxr", ".mxr")
+
+
+def _frame_file(params: Mapping[str, Any], ctx: Context) -> str:
+    pattern = str(ctx.resolve_path(params["file"]))
+    pat = sequence.parse_pattern(pattern)
+    if pat.is_sequence:
+        if ctx.frame is None:
+            raise InputError(f"{pattern}: a frame sequence needs a frame (give --frames)")
+        return pat.path(ctx.frame)
+    return pattern
+
+
+def _is_sequence(params: Mapping[str, Any]) -> bool:
+    return bool(params.get("file")) and sequence.parse_pattern(params["file"]).is_sequence
+
+
+def _read_fingerprint(params: Mapping[str, Any], ctx: Context) -> Any:
+    path = _frame_file(params, ctx)
+    try:
+        st = os.stat(path)
+    except OSError:
+        return [path, "missing"]
+    return [path, st.st_size, st.st_mtime_ns]
+
+
+@node(
+    "Read",
+    params=[
+        Param.path("file", "", doc="EXR file or frame pattern (shot.####.exr, %04d, @@@@, $F4); PNG/TIFF/JPEG too."),
+        Param.str("view", "", doc="View (stereo eye) to read; empty: the hero (first) view."),
+        Param.json("aovs", {}, doc="Role overrides: {role: channel | [channels] | layer prefix}, e.g. {\"depth\": \"depth.Z\"}."),
+        Param.str("depth_background", "auto", doc=DEPTH_BACKGROUND_DOC),
+        Param.choice("normal_space", "auto", ["auto", "camera", "world"],
+                     doc="Space of the normal AOV; auto: header attribute, naming, then which way visible normals face."),
+        Param.float("fill", 0.0, doc="Value of pixels outside the data window."),
+    ],
+    category="io",
+    uses_frame=_is_sequence,
+    fingerprint=_read_fingerprint,
+)
+def read(ctx: Context, *, file: str, view: str, aovs: Any, depth_background: str, normal_space: str,
+         fill: float) -> Image:
+    """Read AOVs from an EXR (or image) file or one frame of a sequence.
+
+    Loads only the channels that the nodes downstream consume (their roles
+    and channels), skipping unneeded parts of multi-part files. Output is
+    display-window sized; pixels outside the data window are ``fill``.
+    """
+    if not file:
+        raise InputError("Read: the 'file' knob is empty")
+    path = _frame_file({"file": file}, ctx)
+    if not os.path.exists(path):
+        where = f"frame {ctx.frame}: " if ctx.frame is not None else ""
+        raise InputError(f"{where}{path}: no such file")
+    if aovs is not None and not isinstance(aovs, Mapping):
+        raise InputError("Read: the 'aovs' knob must be an object {role: channel}")
+    need = ctx.channels or {"all": True}
+    roles = channels = None
+    if not need.get("all"):
+        roles = sorted(need.get("roles", ()))
+        channels = sorted(need.get("channels", ()))
+    info = probe_exr(path) if path.lower().endswith(EXR_EXTS) else None
+    img = read_aovs(
+        path,
+        None,
+        roles=roles,
+        channels=channels,
+        view=view or None,
+        aovs=dict(aovs or {}),
+        depth_background=depth_background,
+        normal_space=normal_space,
+        fill=fill,
+        info=info,
+    )
+    available = tuple(info.view_channels(view or None)) if info is not None else img.names
+    return img.with_meta(frame=ctx.frame, available=available)
+
+
+def _write_channels(img: Image, wanted: list[str]) -> list[str]:
+    names: list[str] = []
+    for w in wanted:
+        if w == "all":
+            names += list(img.names)
+        elif w in ("rgba", "rgb"):
+            beauty = list(img.role("beauty"))
+            names += beauty[: 4 if w == "rgba" else 3]
+        elif w in ROLES:
+            names += list(img.role(w))
+        else:
+            img[w]  # raises ChannelError listing the channels present
+            names.append(w)
+    seen: set[str] = set()
+    return [n for n in names if not (n in seen or seen.add(n))]
+
+
+def _write_needs(params: Mapping[str, Any]) -> list[str]:
+    out = []
+    for w in params["channels"]:
+        if w == "all":
+            return [ALL]
+        out.append("beauty" if w in ("rgba", "rgb") else w)
+    return out
+
+
+def _nonfinite(planes: dict[str, np.ndarray], policy: str, limit: float, ctx: Context) -> dict[str, np.ndarray]:
+    bad = {k: int(np.count_nonzero(~np.isfinite(v))) for k, v in planes.items()}
+    total = sum(bad.values())
+    if not total or policy == "keep":
+        return planes
+    where = ", ".join(f"{k}: {v}" for k, v in bad.items() if v)
+    if policy == "error":
+        raise InputError(f"frame {ctx.frame}: {total} non-finite values (NaN/inf) in the output ({where})")
+    ctx.warn_once(
+        "nonfinite",
+        f"frame {ctx.frame}: {total} non-finite values ({where}) written as NaN -> 0, +-inf -> +-{limit:g} "
+        "(nonfinite=keep writes them as they are; later frames are not reported)",
+    )
+    return {k: (np.nan_to_num(v, nan=0.0, posinf=limit, neginf=-limit) if bad[k] else v) for k, v in planes.items()}
+
+
+@node(
+    "Write",
+    inputs=[Input("image", needs=_write_needs, passthrough=False, doc="Image to write.")],
+    params=[
+        Param.path("file", "", doc="Output file or frame pattern; the format follows the extension (exr, png, tif, jpg)."),
+        Param.channels("channels", ["rgba"],
+                       doc="What to write: rgba, rgb, all, role names (depth, normal, ...) or channel names."),
+        Param.choice("pixel_type", "half", ["half", "float"], doc="EXR pixel type."),
+        Param.choice("compression", "zip", COMPRESSIONS, doc="EXR compression."),
+        Param.int("bits", 0, min=0, max=32, doc="Bits per channel for PNG/TIFF (8 or 16; 32 = float TIFF); 0: the format's default."),
+        Param.choice("srgb", "auto", ["auto", "on", "off"], doc="Encode to sRGB for display formats (auto: on for PNG/TIFF/JPEG, off for EXR)."),
+        Param.choice("nonfinite", "replace", ["replace", "error", "keep"],
+                     doc="NaN/inf in the output: replace (NaN -> 0, inf -> largest finite, with a warning), error, or keep."),
+    ],
+    category="io",
+    uses_frame=_is_sequence,
+    sink=True,
+)
+def write(ctx: Context, image: Image, *, file: str, channels: list[str], pixel_type: str, compression: str,
+          bits: int, srgb: str, nonfinite: str) -> Image:
+    """Write an image atomically (temp file + rename): never a half-written frame.
+
+    EXR keeps channel names and the camera attributes; PNG/TIFF/JPEG (via
+    OpenImageIO) are sRGB-encoded, clipped to [0, 1].
+    """
+    if not file:
+        raise InputError("Write: the 'file' knob is empty")
+    path = _frame_file({"file": file}, ctx)
+    names = _write_channels(image, channels)
+    if not names:
+        raise ChannelError(f"nothing to write: no channels among {channels}; channels present: {', '.join(image.names)}")
+    planes = {n: image[n] for n in names}
+    is_exr = path.lower().endswith(EXR_EXTS)
+    limit = 65504.0 if (is_exr and pixel_type == "half") else float(np.finfo(np.float32).max)
+    planes = _nonfinite(planes, nonfinite, limit, ctx)
+    if is_exr:
+        attrs = {}
+        if image.meta.camera is not None:
+            attrs.update(camera_attributes(image.meta.camera))
+        write_exr(path, planes, pixel_type=pixel_type, compression=compression, attributes=attrs,
+                  display_origin=image.meta.display_origin)
+    else:
+        pix = np.stack([planes[n] for n in names], axis=-1) if len(names) > 1 else planes[names[0]]
+        write_image(path, pix, bits=bits or None, srgb=None if srgb == "auto" else srgb == "on")
+    return image

@@ -1,0 +1,153 @@
+"""Colour operations: grade, merge (compositing operators), constants.
+
+All images are linear float32, channel-last. Nothing is clamped unless asked.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..errors import ParamError
+
+__all__ = ["grade", "merge", "MERGE_OPERATIONS", "constant", "luminance"]
+
+MERGE_OPERATIONS = ("over", "multiply", "screen", "plus", "min", "max", "mix")
+
+
+def _vec(v: float | Sequence[float], n: int, name: str) -> np.ndarray:
+    a = np.asarray(v, np.float32).ravel()
+    if a.size == 1:
+        return np.full(n, a[0], np.float32)
+    if a.size < n:
+        raise ParamError(f"{name} needs 1 or {n} values, got {a.size}")
+    return a[:n]
+
+
+def grade(
+    image: np.ndarray,
+    *,
+    blackpoint: float | Sequence[float] = 0.0,
+    whitepoint: float | Sequence[float] = 1.0,
+    lift: float | Sequence[float] = 0.0,
+    gain: float | Sequence[float] = 1.0,
+    multiply: float | Sequence[float] = 1.0,
+    offset: float | Sequence[float] = 0.0,
+    gamma: float | Sequence[float] = 1.0,
+    clamp: bool = False,
+) -> np.ndarray:
+    """Nuke's Grade: a linear remap, then a gamma.
+
+    ``A = multiply (gain - lift) / (whitepoint - blackpoint)``,
+    ``B = offset + lift - A blackpoint``, ``out = (A x + B) ** (1 / gamma)``
+    (the power applies to positive values only, negatives stay linear, as
+    in Nuke). Per-channel values are scalars or one value per channel.
+
+    Parameters
+    ----------
+    image : ndarray
+        ``(H, W, C)`` float32.
+
+    Returns
+    -------
+    ndarray
+        ``(H, W, C)`` float32.
+
+    Examples
+    --------
+    >>> x = np.full((1, 1, 3), 0.5, np.float32)
+    >>> grade(x, gain=2.0).ravel().tolist()
+    [1.0, 1.0, 1.0]
+    """
+    image = np.asarray(image, np.float32)
+    if image.ndim != 3:
+        raise ParamError(f"image must be (H, W, C), got shape {image.shape}")
+    c = image.shape[2]
+    bp, wp = _vec(blackpoint, c, "blackpoint"), _vec(whitepoint, c, "whitepoint")
+    if np.any(wp == bp):
+        raise ParamError("whitepoint must differ from blackpoint")
+    a = _vec(multiply, c, "multiply") * (_vec(gain, c, "gain") - _vec(lift, c, "lift")) / (wp - bp)
+    b = _vec(offset, c, "offset") + _vec(lift, c, "lift") - a * bp
+    out = image * a + b
+    g = _vec(gamma, c, "gamma")
+    if np.any(g <= 0):
+        raise ParamError(f"gamma must be > 0, got {gamma}")
+    if np.any(g != 1):
+        with np.errstate(invalid="ignore"):
+            out = np.where(out > 0, np.power(np.maximum(out, 0), 1.0 / g), out)
+    if clamp:
+        out = np.clip(out, 0.0, 1.0)
+    return out.astype(np.float32)
+
+
+def merge(b: np.ndarray, a: np.ndarray, *, operation: str = "over", mix: float = 1.0,
+          mask: np.ndarray | None = None) -> np.ndarray:
+    """Composite ``a`` onto ``b`` (RGBA, premultiplied), Nuke's Merge.
+
+    Operations (``A``/``B`` the inputs, ``a`` A's alpha): ``over`` A + B (1 - a);
+    ``multiply`` A B; ``screen`` A + B - A B; ``plus`` A + B; ``min``;
+    ``max``; ``mix`` A·mix + B (1 - mix). The result is blended with B by
+    ``mix`` (and by ``mask`` when given), as Nuke's mix knob.
+
+    Parameters
+    ----------
+    b, a : ndarray
+        ``(H, W, 4)`` float32, same shape.
+    operation : str
+        One of :data:`MERGE_OPERATIONS`.
+    mix : float
+        Blend of the result with B, in [0, 1].
+    mask : ndarray, optional
+        ``(H, W)`` per-pixel blend.
+
+    Returns
+    -------
+    ndarray
+        ``(H, W, 4)`` float32.
+
+    Examples
+    --------
+    >>> B = np.full((1, 1, 4), 0.5, np.float32); A = np.full((1, 1, 4), 0.5, np.float32)
+    >>> merge(B, A, operation="multiply").ravel().tolist()
+    [0.25, 0.25, 0.25, 0.25]
+    """
+    a = np.asarray(a, np.float32)
+    b = np.asarray(b, np.float32)
+    if a.shape != b.shape:
+        raise ParamError(f"merge inputs differ in shape: B {b.shape}, A {a.shape}")
+    if operation not in MERGE_OPERATIONS:
+        raise ParamError(f"operation '{operation}' is not one of {', '.join(MERGE_OPERATIONS)}")
+    if operation == "over":
+        out = a + b * (1 - a[..., 3:4])
+    elif operation == "multiply":
+        out = a * b
+    elif operation == "screen":
+        out = a + b - a * b
+    elif operation == "plus":
+        out = a + b
+    elif operation == "min":
+        out = np.minimum(a, b)
+    elif operation == "max":
+        out = np.maximum(a, b)
+    else:  # mix
+        out = a * mix + b * (1 - mix)
+        mix = 1.0
+    t = np.float32(mix)
+    if mask is not None:
+        t = t * np.clip(np.asarray(mask, np.float32), 0, 1)[..., None]
+    if np.all(t == 1):
+        return out.astype(np.float32)
+    return (b + (out - b) * t).astype(np.float32)
+
+
+def constant(shape: tuple[int, int], color: Sequence[float]) -> np.ndarray:
+    """An ``(H, W, C)`` float32 image filled with ``color`` (C = len(color))."""
+    h, w = shape
+    return np.broadcast_to(np.asarray(color, np.float32), (h, w, len(color))).copy()
+
+
+def luminance(rgb: np.ndarray) -> np.ndarray:
+    """Rec. 709 luminance of ``(H, W, 3+)`` linear RGB → ``(H, W)`` float32."""
+    rgb = np.asarray(rgb, np.float32)
+    return (rgb[..., 0] * 0.2126 + rgb[..., 1] * 0.7152 + rgb[..., 2] * 0.0722).astype(np.float32)

@@ -1,0 +1,570 @@
+"""Node types: typed inputs, typed params, outputs, and the registry of them.
+
+A node type is declared by decorating a function with :func:`node`::
+
+    @node(
+        "Grade",
+        inputs=[Input("image", needs=("beauty",))],
+        params=[Param.float("gain", 1.0, min=0.0, doc="Multiplier.")],
+        produces=("beauty",),
+        category="color",
+    )
+    def grade(ctx: Context, image: Image, *, gain: float) -> Image:
+        ...
+
+The function receives a :class:`Context`, one :class:`~npr_comp.image.Image`
+per connected input (``None`` for an unconnected optional input) and every
+param as a keyword argument, already validated and resolved. It returns an
+Image. Declaration mistakes (a param missing from the signature, a default
+outside its range, a duplicate name) raise :class:`TypeError` at import,
+never at render time.
+
+*Needs* declare what a node reads from each input: AOV role names (see
+:data:`npr_comp.image.ROLES`) or plain channel names. The evaluator uses them,
+together with ``produces`` and ``passthrough``, to work out which channels a
+``Read`` node must load: only those that some node downstream consumes.
+"""
+
+from __future__ import annotations
+
+import difflib
+import inspect
+import json
+import logging
+import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .errors import ParamError
+
+__all__ = [
+    "Param",
+    "Input",
+    "NodeType",
+    "Context",
+    "node",
+    "registry",
+    "get",
+    "ALL",
+]
+
+log = logging.getLogger("npr_comp")
+
+#: Sentinel need meaning "every channel of the input".
+ALL = "*"
+
+_PARAM_TYPES = ("float", "int", "bool", "str", "choice", "color", "floats", "json", "path", "channels")
+
+
+def _fmt(v: Any) -> str:
+    try:
+        return json.dumps(v)
+    except (TypeError, ValueError):
+        return repr(v)
+
+
+@dataclass(frozen=True)
+class Param:
+    """A typed node parameter (a *knob*, in Nuke's words).
+
+    Parameters
+    ----------
+    name : str
+        Knob name (snake_case).
+    type : str
+        One of ``float``, ``int``, ``bool``, ``str``, ``choice``, ``color``
+        (a scalar or 3/4 floats, stored as a list of 4), ``floats`` (a list of
+        numbers), ``json`` (any JSON value: ramps, id maps), ``path`` (a file
+        path or frame pattern, resolved against the graph file's folder),
+        ``channels`` (channel or role names, a list or a comma string).
+    default : Any
+        Default value (must itself be valid).
+    min, max : float, optional
+        Inclusive range for numbers (for ``floats`` and ``color``: per element).
+    choices : tuple of str, optional
+        Allowed values for ``choice``.
+    unit : str
+        Unit of the value (``"px"``, ``"deg"``, ``"world"``, ...), for docs.
+    doc : str
+        One-line description.
+    pixel_sized : bool
+        The value is a length in pixels (scales with proxy resolution).
+    """
+
+    name: str
+    type: str
+    default: Any
+    min: float | None = None
+    max: float | None = None
+    choices: tuple[str, ...] | None = None
+    unit: str = ""
+    doc: str = ""
+    pixel_sized: bool = False
+    nullable: bool = False
+
+    # -- constructors --------------------------------------------------------
+    @classmethod
+    def float(cls, name: str, default: float, *, min: float | None = None, max: float | None = None,
+              unit: str = "", doc: str = "", pixel_sized: bool = False) -> "Param":
+        return cls(name, "float", default, min=min, max=max, unit=unit, doc=doc, pixel_sized=pixel_sized)
+
+    @classmethod
+    def int(cls, name: str, default: int, *, min: float | None = None, max: float | None = None,
+            unit: str = "", doc: str = "", pixel_sized: bool = False) -> "Param":
+        return cls(name, "int", default, min=min, max=max, unit=unit, doc=doc, pixel_sized=pixel_sized)
+
+    @classmethod
+    def bool(cls, name: str, default: bool, *, doc: str = "") -> "Param":
+        return cls(name, "bool", default, doc=doc)
+
+    @classmethod
+    def str(cls, name: str, default: str, *, doc: str = "", nullable: bool = False) -> "Param":
+        return cls(name, "str", default, doc=doc, nullable=nullable)
+
+    @classmethod
+    def choice(cls, name: str, default: str, choices: Sequence[str], *, doc: str = "") -> "Param":
+        return cls(name, "choice", default, choices=tuple(choices), doc=doc)
+
+    @classmethod
+    def color(cls, name: str, default: Sequence[float] | float, *, min: float | None = None,
+              max: float | None = None, doc: str = "") -> "Param":
+        return cls(name, "color", default, min=min, max=max, doc=doc)
+
+    @classmethod
+    def floats(cls, name: str, default: Sequence[float], *, min: float | None = None,
+               max: float | None = None, unit: str = "", doc: str = "") -> "Param":
+        return cls(name, "floats", list(default), min=min, max=max, unit=unit, doc=doc)
+
+    @classmethod
+    def json(cls, name: str, default: Any, *, doc: str = "") -> "Param":
+        return cls(name, "json", default, doc=doc, nullable=True)
+
+    @classmethod
+    def path(cls, name: str, default: str = "", *, doc: str = "") -> "Param":
+        return cls(name, "path", default, doc=doc)
+
+    @classmethod
+    def channels(cls, name: str, default: Sequence[str] | str, *, doc: str = "") -> "Param":
+        return cls(name, "channels", default, doc=doc)
+
+    # -- checking ------------------------------------------------------------
+    def check(self, value: Any, where: str = "") -> Any:
+        """Validate and normalise a value.
+
+        Parameters
+        ----------
+        value : Any
+            The value as given (JSON-like).
+        where : str
+            A prefix for the error message (e.g. ``"nodes.edges.params.threshold"``).
+
+        Returns
+        -------
+        Any
+            The normalised value (ints for ``int``, lists of 4 floats for ``color``...).
+
+        Raises
+        ------
+        ParamError
+            With the knob, the value and what was expected.
+        """
+        label = where or self.name
+        if value is None and self.nullable:
+            return None
+        t = self.type
+        if t == "float":
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ParamError(f"{label}: expected a number, got {_fmt(value)}")
+            v = float(value)
+            if math.isnan(v):
+                raise ParamError(f"{label}: NaN is not allowed")
+            return self._range(v, label)
+        if t == "int":
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or (
+                isinstance(value, float) and not value.is_integer()
+            ):
+                raise ParamError(f"{label}: expected an integer, got {_fmt(value)}")
+            return self._range(int(value), label)
+        if t == "bool":
+            if not isinstance(value, bool):
+                raise ParamError(f"{label}: expected true or false, got {_fmt(value)}")
+            return value
+        if t in ("str", "path"):
+            if not isinstance(value, str):
+                raise ParamError(f"{label}: expected a string, got {_fmt(value)}")
+            return value
+        if t == "choice":
+            assert self.choices is not None
+            if value not in self.choices:
+                near = difflib.get_close_matches(str(value), self.choices, n=1)
+                hint = f" (did you mean '{near[0]}'?)" if near else ""
+                raise ParamError(
+                    f"{label}: {_fmt(value)} is not one of {', '.join(self.choices)}{hint}"
+                )
+            return value
+        if t == "color":
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                vals = [float(value)] * 3 + [1.0]
+            elif isinstance(value, (list, tuple)) and len(value) in (3, 4) and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) for x in value
+            ):
+                vals = [float(x) for x in value] + ([1.0] if len(value) == 3 else [])
+            else:
+                raise ParamError(f"{label}: expected a number or a list of 3 or 4 numbers, got {_fmt(value)}")
+            return [self._range(v, label) for v in vals]
+        if t == "floats":
+            if not isinstance(value, (list, tuple)) or not all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) for x in value
+            ):
+                raise ParamError(f"{label}: expected a list of numbers, got {_fmt(value)}")
+            return [self._range(float(x), label) for x in value]
+        if t == "channels":
+            if isinstance(value, str):
+                return [c.strip() for c in value.split(",") if c.strip()]
+            if isinstance(value, (list, tuple)) and all(isinstance(x, str) for x in value):
+                return list(value)
+            raise ParamError(f"{label}: expected channel names (a list or a comma string), got {_fmt(value)}")
+        if t == "json":
+            return value
+        raise AssertionError(t)
+
+    def _range(self, v: float, label: str) -> Any:
+        lo, hi = self.min, self.max
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            rng = f"[{'-inf' if lo is None else _fmt(lo)}, {'inf' if hi is None else _fmt(hi)}]"
+            raise ParamError(f"{label}: {_fmt(v)} is out of range {rng}")
+        return v
+
+    def parse(self, text: str, where: str = "") -> Any:
+        """Parse a command-line string (``--set node.knob=VALUE``) and check it.
+
+        JSON is tried first (numbers, lists, true/false, objects); otherwise
+        the text is taken as a string.
+        """
+        if self.type in ("str", "path", "choice"):
+            value: Any = text
+        elif self.type == "channels":
+            value = text
+        else:
+            try:
+                value = json.loads(text)
+            except ValueError:
+                value = text
+        return self.check(value, where)
+
+    def describe(self) -> dict[str, Any]:
+        """A JSON-able description (for ``npr-comp nodes --json``)."""
+        d: dict[str, Any] = {"name": self.name, "type": self.type, "default": self.default}
+        if self.min is not None:
+            d["min"] = self.min
+        if self.max is not None:
+            d["max"] = self.max
+        if self.choices is not None:
+            d["choices"] = list(self.choices)
+        if self.unit:
+            d["unit"] = self.unit
+        if self.pixel_sized:
+            d["pixel_sized"] = True
+        d["doc"] = self.doc
+        return d
+
+
+NeedsFn = Callable[[Mapping[str, Any]], Iterable[str]]
+
+
+@dataclass(frozen=True)
+class Input:
+    """A node input.
+
+    Parameters
+    ----------
+    name : str
+        Input name (``"image"``, ``"aovs"``, ``"B"``, ``"A"``, ``"mask"``...).
+        Inputs are also numbered in declaration order (input 0 is the main
+        one, as in Nuke).
+    needs : tuple of str or callable
+        Roles or channels the node requires from this input; a callable of
+        the resolved params may compute them (e.g. a Shuffle's sources).
+        :data:`ALL` means every channel.
+    optional_needs : tuple of str
+        Roles or channels used when present.
+    passthrough : bool
+        The node's output carries this input's other channels through, so
+        what downstream nodes need flows up through this input.
+    required : bool
+        Whether a connection is required.
+    doc : str
+        Description.
+    """
+
+    name: str
+    needs: tuple[str, ...] | NeedsFn = ()
+    optional_needs: tuple[str, ...] = ()
+    passthrough: bool = True
+    required: bool = True
+    doc: str = ""
+
+    def needs_for(self, params: Mapping[str, Any]) -> tuple[set[str], set[str]]:
+        """Required and optional needs for resolved params."""
+        req = self.needs(params) if callable(self.needs) else self.needs
+        return set(req), set(self.optional_needs)
+
+
+@dataclass
+class Context:
+    """What a node function may know about its evaluation.
+
+    Parameters
+    ----------
+    node : str
+        The node's name.
+    op : str
+        The node's op.
+    frame : int or None
+        The frame being evaluated.
+    base_dir : Path
+        Folder that relative paths resolve against (the graph file's folder).
+    channels : dict
+        For source nodes: ``{"roles": set, "channels": set, "all": bool}``,
+        what downstream nodes need (so a reader loads only that).
+    """
+
+    node: str = ""
+    op: str = ""
+    frame: int | None = None
+    base_dir: Path = field(default_factory=Path.cwd)
+    channels: dict[str, Any] = field(default_factory=dict)
+    _warned: set[str] = field(default_factory=set)
+
+    def resolve_path(self, path: str) -> Path:
+        """A path param resolved against :attr:`base_dir` (``~`` expanded)."""
+        p = Path(path).expanduser()
+        return p if p.is_absolute() else (self.base_dir / p)
+
+    def warn_once(self, key: str, message: str) -> None:
+        """Log a warning once per evaluator (e.g. a fallback that applies to every frame)."""
+        k = f"{self.node}:{key}"
+        if k not in self._warned:
+            self._warned.add(k)
+            log.warning("%s (%s): %s", self.node, self.op, message)
+
+
+@dataclass(frozen=True)
+class NodeType:
+    """A registered node type. Build it with :func:`node`."""
+
+    name: str
+    fn: Callable[..., Any]
+    inputs: tuple[Input, ...]
+    params: tuple[Param, ...]
+    version: int = 1
+    produces: tuple[str, ...] = ()
+    category: str = "misc"
+    doc: str = ""
+    uses_frame: bool | Callable[[Mapping[str, Any]], bool] = False
+    sink: bool = False
+    fingerprint: Callable[[Mapping[str, Any], Context], Any] | None = None
+    module: str = ""
+
+    @property
+    def is_source(self) -> bool:
+        return not self.inputs
+
+    def param(self, name: str) -> Param:
+        for p in self.params:
+            if p.name == name:
+                return p
+        raise KeyError(name)
+
+    def input_index(self, name_or_index: str | int) -> int:
+        if isinstance(name_or_index, int):
+            if not 0 <= name_or_index < len(self.inputs):
+                raise KeyError(name_or_index)
+            return name_or_index
+        for i, inp in enumerate(self.inputs):
+            if inp.name == name_or_index:
+                return i
+        raise KeyError(name_or_index)
+
+    def defaults(self) -> dict[str, Any]:
+        return {p.name: p.default for p in self.params}
+
+    def resolve_params(self, given: Mapping[str, Any], where: str = "") -> dict[str, Any]:
+        """Defaults overlaid with ``given``, each checked.
+
+        Raises
+        ------
+        ParamError
+            For an unknown knob (listing the knobs) or a bad value.
+        """
+        out = self.defaults()
+        known = {p.name: p for p in self.params}
+        for k, v in given.items():
+            if k not in known:
+                raise ParamError(self.unknown_param_message(k, where))
+            out[k] = known[k].check(v, f"{where}{k}" if where else f"{self.name}.{k}")
+        return out
+
+    def unknown_param_message(self, k: str, where: str = "") -> str:
+        names = [p.name for p in self.params]
+        near = difflib.get_close_matches(k, names, n=1)
+        hint = f" (did you mean '{near[0]}'?)" if near else ""
+        return f"{where}{k}: unknown knob for {self.name}{hint}; knobs: {', '.join(names) or '(none)'}"
+
+    def frame_dependent(self, params: Mapping[str, Any]) -> bool:
+        u = self.uses_frame
+        return bool(u(params)) if callable(u) else bool(u)
+
+    def describe(self) -> dict[str, Any]:
+        """A JSON-able description (for ``npr-comp nodes --json``)."""
+        return {
+            "op": self.name,
+            "version": self.version,
+            "category": self.category,
+            "doc": self.doc,
+            "inputs": [
+                {
+                    "name": i.name,
+                    "index": n,
+                    "required": i.required,
+                    "needs": "(depends on params)" if callable(i.needs) else list(i.needs),
+                    "optional_needs": list(i.optional_needs),
+                    "doc": i.doc,
+                }
+                for n, i in enumerate(self.inputs)
+            ],
+            "params": [p.describe() for p in self.params],
+            "produces": list(self.produces),
+            "outputs": ["out"],
+        }
+
+
+_REGISTRY: dict[str, NodeType] = {}
+
+
+def node(
+    name: str,
+    *,
+    inputs: Sequence[Input] = (),
+    params: Sequence[Param] = (),
+    version: int = 1,
+    produces: Sequence[str] = (),
+    category: str = "misc",
+    uses_frame: bool | Callable[[Mapping[str, Any]], bool] = False,
+    sink: bool = False,
+    fingerprint: Callable[[Mapping[str, Any], Context], Any] | None = None,
+) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """Register a node type; see the module docstring.
+
+    The decorated function is returned unchanged.
+
+    Raises
+    ------
+    TypeError
+        At import, for any declaration mistake.
+    """
+
+    def deco(fn: Callable[..., Any]) -> Callable[..., Any]:
+        _check_declaration(name, fn, inputs, params)
+        doc = inspect.getdoc(fn) or ""
+        nt = NodeType(
+            name=name,
+            fn=fn,
+            inputs=tuple(inputs),
+            params=tuple(params),
+            version=version,
+            produces=tuple(produces),
+            category=category,
+            doc=doc.split("\n\n")[0].replace("\n", " "),
+            uses_frame=uses_frame,
+            sink=sink,
+            fingerprint=fingerprint,
+            module=fn.__module__,
+        )
+        old = _REGISTRY.get(name)
+        if old is not None and (old.module, old.fn.__qualname__) != (nt.module, fn.__qualname__):
+            raise TypeError(f"node type '{name}' is declared twice ({old.module} and {nt.module})")
+        _REGISTRY[name] = nt
+        return fn
+
+    return deco
+
+
+def _check_declaration(name: str, fn: Callable[..., Any], inputs: Sequence[Input], params: Sequence[Param]) -> None:
+    if not name or not name[0].isupper() or not name.isalnum():
+        raise TypeError(f"node type name '{name}' must be CamelCase letters and digits")
+    seen: set[str] = set()
+    for x in [*(i.name for i in inputs), *(p.name for p in params)]:
+        if x in seen:
+            raise TypeError(f"{name}: duplicate input/param name '{x}'")
+        seen.add(x)
+    sig = inspect.signature(fn)
+    plist = list(sig.parameters.values())
+    if not plist or plist[0].name != "ctx":
+        raise TypeError(f"{name}: the function's first parameter must be 'ctx'")
+    positional = [p.name for p in plist[1:] if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
+    if positional != [i.name for i in inputs]:
+        raise TypeError(f"{name}: positional parameters {positional} must match the inputs {[i.name for i in inputs]}")
+    kwonly = {p.name for p in plist if p.kind == p.KEYWORD_ONLY}
+    declared = {p.name for p in params}
+    if kwonly != declared:
+        raise TypeError(
+            f"{name}: keyword-only parameters {sorted(kwonly)} must match the declared params {sorted(declared)}"
+        )
+    for p in params:
+        if p.type not in _PARAM_TYPES:
+            raise TypeError(f"{name}.{p.name}: unknown param type '{p.type}'")
+        if p.type == "choice" and not p.choices:
+            raise TypeError(f"{name}.{p.name}: a choice param needs choices")
+        try:
+            p.check(p.default, f"{name}.{p.name} default")
+        except ParamError as e:
+            raise TypeError(str(e)) from None
+
+
+def _load_all() -> None:
+    """Import every module of :mod:`npr_comp.nodes` (each registers its node types)."""
+    import importlib
+    import pkgutil
+
+    from . import nodes as pkg
+
+    for m in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda m: m.name):
+        if not m.name.startswith("_"):
+            importlib.import_module(f"{pkg.__name__}.{m.name}")
+
+
+_loaded = False
+
+
+def registry() -> dict[str, NodeType]:
+    """All registered node types, by op name (loads :mod:`npr_comp.nodes` once)."""
+    global _loaded
+    if not _loaded:
+        _load_all()
+        _loaded = True
+    return dict(sorted(_REGISTRY.items()))
+
+
+def get(op: str) -> NodeType:
+    """The node type of an op.
+
+    Raises
+    ------
+    KeyError
+        With a message suggesting close names.
+    """
+    reg = registry()
+    try:
+        return reg[op]
+    except KeyError:
+        near = difflib.get_close_matches(op, reg, n=1)
+        hint = f" (did you mean '{near[0]}'?)" if near else ""
+        raise KeyError(f"unknown op '{op}'{hint}") from None
+
+
+def param_path_base(p: Path | str | None) -> Path:
+    """The folder relative paths of a graph resolve against."""
+    return Path(p).resolve().parent if p else Path.cwd()

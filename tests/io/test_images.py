@@ -1,0 +1,178 @@
+"""Tests of npr_comp.io.images: sRGB coding, PNG/TIFF/JPEG/EXR writing and reading."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import OpenImageIO as oiio
+import pytest
+
+from npr_comp.errors import InputError, ParamError
+from npr_comp.io.exr import probe_exr, read_exr
+from npr_comp.io.images import read_image, srgb_decode, srgb_encode, write_image
+
+
+# ---------------------------------------------------------------------------
+# sRGB
+# ---------------------------------------------------------------------------
+def test_srgb_formulas_exact():
+    x = np.array([0.0, 0.001, 0.0031308, 0.01, 0.18, 0.5, 1.0], dtype=np.float64)
+    expected = np.where(x <= 0.0031308, 12.92 * x, 1.055 * x ** (1 / 2.4) - 0.055)
+    np.testing.assert_allclose(srgb_encode(x), expected, rtol=0, atol=1e-15)
+    v = np.array([0.0, 0.02, 0.04045, 0.1, 0.5, 1.0])
+    expected = np.where(v <= 0.04045, v / 12.92, ((v + 0.055) / 1.055) ** 2.4)
+    np.testing.assert_allclose(srgb_decode(v), expected, rtol=0, atol=1e-15)
+
+
+def test_srgb_round_trip_and_continuity():
+    x = np.linspace(0, 1, 100001)
+    np.testing.assert_allclose(srgb_decode(srgb_encode(x)), x, atol=1e-12)
+    # the standard's thresholds (0.04045 vs 12.92 * 0.0031308) differ by 6e-8
+    np.testing.assert_allclose(srgb_encode(srgb_decode(x)), x, atol=5e-8)
+    # the two pieces meet (the standard's constants are continuous to ~1e-7)
+    assert abs(12.92 * 0.0031308 - (1.055 * 0.0031308 ** (1 / 2.4) - 0.055)) < 1e-6
+    assert np.all(np.diff(srgb_encode(x)) > 0)
+
+
+def test_srgb_dtypes_and_negatives():
+    assert srgb_encode(np.zeros(3, np.float32)).dtype == np.float32
+    assert srgb_encode(np.zeros(3, np.float16)).dtype == np.float32
+    assert srgb_decode(np.zeros(3)).dtype == np.float64
+    assert srgb_encode(np.array([-0.1]))[0] == pytest.approx(-1.292)
+
+
+# ---------------------------------------------------------------------------
+# writing
+# ---------------------------------------------------------------------------
+def _native(path):
+    inp = oiio.ImageInput.open(str(path))
+    spec = inp.spec()
+    data = inp.read_image(0, 0, 0, spec.nchannels, "unknown" if spec.format != "float" else "float")
+    inp.close()
+    return spec, np.asarray(data)
+
+
+def test_png_8bit_encodes_srgb_clips_and_zeroes_nan(tmp_path):
+    p = tmp_path / "a.png"
+    lin = np.array([[0.0, 0.18, 0.5, 1.0, 2.0, -1.0, np.nan, np.inf]], dtype=np.float32)
+    write_image(p, lin)
+    spec, data = _native(p)
+    assert spec.format == "uint8" and spec.nchannels == 1
+    expected = np.rint(np.clip(srgb_encode(np.nan_to_num(lin, nan=0.0)), 0, 1) * 255).astype(np.uint8)
+    np.testing.assert_array_equal(data[..., 0], expected)
+    assert data[0, 6, 0] == 0 and data[0, 7, 0] == 255
+    np.testing.assert_allclose(read_image(p)[..., 0], srgb_decode(expected / 255.0), atol=1e-6)
+
+
+def test_png_16bit_rgba_alpha_not_encoded(tmp_path):
+    p = tmp_path / "a.png"
+    px = np.zeros((2, 3, 4), np.float32)
+    px[..., :3] = 0.18
+    px[..., 3] = 0.5
+    write_image(p, px, bits=16)
+    spec, data = _native(p)
+    assert spec.format == "uint16" and spec.nchannels == 4 and spec.alpha_channel == 3
+    assert data[0, 0, 3] == round(0.5 * 65535)
+    assert data[0, 0, 0] == round(float(srgb_encode(np.float64(0.18))) * 65535)
+    back = read_image(p)
+    np.testing.assert_allclose(back[..., :3], 0.18, atol=1e-4)
+    np.testing.assert_allclose(back[..., 3], 0.5, atol=1e-4)
+
+
+def test_tiff_default_16_and_float_32_linear(tmp_path):
+    px = np.random.default_rng(0).uniform(0, 4, size=(4, 5, 3)).astype(np.float32)
+    write_image(tmp_path / "a.tif", px)
+    spec, _ = _native(tmp_path / "a.tif")
+    assert spec.format == "uint16"
+    write_image(tmp_path / "b.tiff", px, bits=32)
+    spec, data = _native(tmp_path / "b.tiff")
+    assert spec.format == "float"
+    np.testing.assert_array_equal(data, px)  # linear, unclipped
+    np.testing.assert_array_equal(read_image(tmp_path / "b.tiff"), px)
+    write_image(tmp_path / "c.tif", px, bits=8, srgb=False, compression="lzw")
+    spec, data = _native(tmp_path / "c.tif")
+    assert spec.format == "uint8" and spec.get_string_attribute("compression") == "lzw"
+    np.testing.assert_array_equal(data, np.rint(np.clip(px, 0, 1) * 255).astype(np.uint8))
+
+
+def test_jpeg_drops_alpha(tmp_path):
+    px = np.full((8, 8, 4), 0.5, np.float32)
+    write_image(tmp_path / "a.jpg", px)
+    spec, _ = _native(tmp_path / "a.jpg")
+    assert spec.nchannels == 3
+    write_image(tmp_path / "g.jpeg", np.full((8, 8, 2), 0.5, np.float32))
+    assert _native(tmp_path / "g.jpeg")[0].nchannels == 1
+    np.testing.assert_allclose(read_image(tmp_path / "a.jpg"), 0.5, atol=0.01)
+
+
+@pytest.mark.parametrize(("shape", "names"), [((3, 4), ["Y"]), ((3, 4, 2), ["A", "Y"]), ((3, 4, 3), ["B", "G", "R"]), ((3, 4, 4), ["A", "B", "G", "R"])])
+def test_exr_delegates_to_write_exr(tmp_path, shape, names):
+    px = np.random.default_rng(1).normal(size=shape).astype(np.float32)
+    p = tmp_path / "a.exr"
+    write_image(p, px, bits=32, compression="piz")
+    info = probe_exr(p)
+    assert [c.name for c in info.parts[0].channels] == names
+    assert {c.pixel_type for c in info.parts[0].channels} == {"float"} and info.parts[0].compression == "piz"
+    planes = read_exr(p)
+    order = {1: "Y", 2: "YA", 3: "RGB", 4: "RGBA"}[px.shape[2] if px.ndim == 3 else 1]
+    stack = px if px.ndim == 3 else px[..., None]
+    for i, n in enumerate(order):
+        np.testing.assert_array_equal(planes[n], stack[..., i])  # linear: no sRGB for float outputs
+    write_image(tmp_path / "h.exr", px)
+    assert {c.pixel_type for c in probe_exr(tmp_path / "h.exr").parts[0].channels} == {"half"}
+
+
+def test_bad_extension_and_bits(tmp_path):
+    with pytest.raises(InputError, match=r"unsupported image extension \.bmp: expected one of \.png, \.tif, \.tiff, \.jpg, \.jpeg, \.exr"):
+        write_image(tmp_path / "a.bmp", np.zeros((2, 2)))
+    with pytest.raises(InputError, match=r"\(none\)"):
+        write_image(tmp_path / "noext", np.zeros((2, 2)))
+    with pytest.raises(ParamError, match="supports 8 bits, got 16"):
+        write_image(tmp_path / "a.jpg", np.zeros((2, 2)), bits=16)
+    with pytest.raises(ParamError, match="shape"):
+        write_image(tmp_path / "a.png", np.zeros((2, 2, 5)))
+    assert os.listdir(tmp_path) == []
+
+
+def test_write_is_atomic_and_creates_dirs(tmp_path):
+    p = tmp_path / "x" / "y" / "a.png"
+    write_image(p, np.zeros((2, 2, 3)))
+    assert os.listdir(p.parent) == ["a.png"]
+
+
+def test_write_does_not_modify_input(tmp_path):
+    px = np.array([[0.5, np.nan]], dtype=np.float32)
+    write_image(tmp_path / "a.png", px)
+    assert np.isnan(px[0, 1]) and px[0, 0] == 0.5
+
+
+# ---------------------------------------------------------------------------
+# reading
+# ---------------------------------------------------------------------------
+def test_read_linearize_flag(tmp_path):
+    p = tmp_path / "a.png"
+    write_image(p, np.full((1, 1, 3), 0.18))
+    assert read_image(p)[0, 0, 0] == pytest.approx(0.18, abs=2e-3)
+    assert read_image(p, linearize=False)[0, 0, 0] == pytest.approx(118 / 255)
+    f = tmp_path / "f.tif"
+    write_image(f, np.full((1, 1, 3), 0.18), bits=32)
+    assert read_image(f)[0, 0, 0] == pytest.approx(0.18)
+    assert read_image(f, linearize=True)[0, 0, 0] == pytest.approx(float(srgb_decode(np.float32(0.18))))
+
+
+def test_read_errors_are_one_line(tmp_path):
+    with pytest.raises(InputError, match="no such file"):
+        read_image(tmp_path / "missing.png")
+    bad = tmp_path / "bad.png"
+    bad.write_bytes(b"\x89PNG\r\n\x1a\n garbage")
+    with pytest.raises(InputError) as err:
+        read_image(bad)
+    assert str(err.value).startswith(f"{bad}: cannot read image: ") and "\n" not in str(err.value)
+
+
+def test_read_exr_through_oiio(tmp_path):
+    p = tmp_path / "a.exr"
+    write_image(p, np.full((2, 3, 3), 2.5), bits=32)
+    a = read_image(p)
+    assert a.shape == (2, 3, 3) and a.dtype == np.float32 and np.all(a == 2.5)

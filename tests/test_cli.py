@@ -1,0 +1,170 @@
+"""The npr-comp CLI end to end: run, validate, nodes, info; errors as one line, atomic outputs."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from npr_comp.cli import main
+from npr_comp.io.images import read_image
+from npr_comp.testing import write_sphere_sequence
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def seq(tmp_path_factory) -> str:
+    return write_sphere_sequence(tmp_path_factory.mktemp("seq"), [1, 2, 3, 4])
+
+
+def graph_file(tmp_path: Path, nodes: dict, outputs: dict | None = None) -> Path:
+    p = tmp_path / "g.json"
+    p.write_text(json.dumps({"version": 1, "nodes": nodes, "outputs": outputs or {"main": "write"}}))
+    return p
+
+
+def outline_graph(tmp_path: Path, seq: str, out: str = "out/o.####.png") -> Path:
+    return graph_file(tmp_path, {
+        "read": {"op": "Read", "params": {"file": seq}},
+        "outline": {"op": "Outline", "inputs": {"image": "read"}},
+        "write": {"op": "Write", "inputs": {"image": "outline"}, "params": {"file": out}},
+    })
+
+
+def test_run_writes_every_frame_relative_to_graph(tmp_path, seq, capsys):
+    g = outline_graph(tmp_path, seq)
+    assert main(["run", str(g), "--frames", "1-4", "-q"]) == 0
+    files = sorted((tmp_path / "out").iterdir())
+    assert [f.name for f in files] == [f"o.{i:04d}.png" for i in range(1, 5)]
+    img = read_image(str(files[0]))
+    assert img.shape == (90, 160, 4)
+    # lines are black somewhere, background stays clean far from objects
+    assert img[..., :3].min() < 0.05
+
+
+def test_frames_default_to_files_on_disk(tmp_path, seq):
+    g = outline_graph(tmp_path, seq)
+    assert main(["run", str(g), "-q"]) == 0
+    assert len(list((tmp_path / "out").iterdir())) == 4
+
+
+def test_input_output_set_overrides(tmp_path, seq, monkeypatch):
+    g = outline_graph(tmp_path, "does/not/matter.####.exr")
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", str(g), "--input", seq, "--output", "o2/x.%04d.exr", "--frames", "2",
+                 "--set", "outline.width=4", "--set", "write.channels=all", "-q"]) == 0
+    from npr_comp.io.exr import probe_exr
+
+    info = probe_exr(tmp_path / "o2" / "x.0002.exr")
+    names = {c.name for c in info.parts[0].channels}
+    assert {"R", "G", "B", "A", "Z", "lines"} <= names
+
+
+def test_missing_frame_is_an_error_naming_frame_and_path(tmp_path, seq, capsys):
+    g = outline_graph(tmp_path, seq)
+    assert main(["run", str(g), "--frames", "3-5", "-q"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("npr-comp: error: ")
+    assert "frame 5" in err[0] and "shot.0005.exr" in err[0] and "no such file" in err[0]
+
+
+def test_skip_bad_frames_goes_on_and_lists_them(tmp_path, seq, capsys):
+    g = outline_graph(tmp_path, seq)
+    assert main(["run", str(g), "--frames", "3-6", "--skip-bad-frames", "-q"]) == 0
+    err = capsys.readouterr().err
+    assert "skipped 2 bad frame(s): 5-6" in err
+    assert len(list((tmp_path / "out").iterdir())) == 2
+
+
+def test_parallel_frames_identical_pixels(tmp_path, seq):
+    g1 = outline_graph(tmp_path, seq, "j1/o.####.exr")
+    assert main(["run", str(g1), "--frames", "1-4", "-q"]) == 0
+    assert main(["run", str(g1), "--frames", "1-4", "-j", "2", "-q", "--output", str(tmp_path / "j2/o.####.exr")]) == 0
+    from npr_comp.io.exr import read_exr
+
+    for f in range(1, 5):
+        a = read_exr(tmp_path / f"j1/o.{f:04d}.exr")
+        b = read_exr(tmp_path / f"j2/o.{f:04d}.exr")
+        assert a.keys() == b.keys()
+        for k in a:
+            assert np.array_equal(a[k], b[k], equal_nan=True)
+
+
+def test_user_errors_are_one_line_no_traceback(tmp_path, seq, capsys):
+    cases = [
+        ["run", str(tmp_path / "nope.json")],
+        ["run", str(outline_graph(tmp_path, seq)), "--set", "outline.widht=3"],
+        ["run", str(outline_graph(tmp_path, seq)), "--set", "outline.width=-3"],
+        ["run", str(outline_graph(tmp_path, seq)), "--frames", "1-x"],
+        ["run", str(outline_graph(tmp_path, seq)), "--aov", "depth=NoSuch", "--frames", "1"],
+        ["info", str(tmp_path / "missing.exr")],
+    ]
+    for argv in cases:
+        rc = main(argv)
+        err = capsys.readouterr().err.strip().splitlines()
+        assert rc == 1, argv
+        assert len(err) == 1 and err[0].startswith("npr-comp: error: "), (argv, err)
+    # the messages say what and where
+    main(cases[1])
+    assert "unknown knob for Outline (did you mean 'width'?)" in capsys.readouterr().err
+    main(cases[4])
+    assert "NoSuch" in capsys.readouterr().err
+
+
+def test_missing_role_lists_channels_present(tmp_path, seq, capsys):
+    g = graph_file(tmp_path, {
+        "read": {"op": "Read", "params": {"file": seq}},
+        "e": {"op": "NormalEdges", "inputs": {"aovs": "read"}},
+        "write": {"op": "Write", "inputs": {"image": "e"}, "params": {"file": "o.####.exr", "channels": "edges.normal"}},
+    })
+    assert main(["run", str(g), "--frames", "1", "-q", "--aov", "normal=Z"]) == 1
+    err = capsys.readouterr().err
+    assert "normal" in err
+
+
+def test_validate_lists_every_problem(tmp_path, capsys):
+    g = graph_file(tmp_path, {
+        "read": {"op": "Read", "params": {"file": "x.exr", "fill": "zero"}},
+        "o": {"op": "Outlin", "inputs": {"image": "read"}},
+        "write": {"op": "Write", "inputs": {"image": "gone"}},
+    })
+    assert main(["validate", str(g)]) == 1
+    err = capsys.readouterr().err
+    assert "3 problem(s)" in err
+    assert "nodes.read.params.fill" in err and "nodes.o.op" in err and "nodes.write.inputs.image" in err
+    assert main(["validate", str(ROOT / "graphs" / "outline.json")]) == 0
+
+
+def test_nodes_lists_and_json(capsys):
+    assert main(["nodes"]) == 0
+    out = capsys.readouterr().out
+    for op in ("Read", "Write", "Shuffle", "Constant", "Grade", "Merge", "DepthEdges", "NormalEdges", "IdEdges", "Outline"):
+        assert op in out
+    assert main(["nodes", "--json", "Merge"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    merge = d["nodes"][0]
+    op = next(p for p in merge["params"] if p["name"] == "operation")
+    assert set(op["choices"]) >= {"over", "multiply", "screen", "plus", "min", "max", "mix"}
+    assert [i["name"] for i in merge["inputs"]][:2] == ["B", "A"]
+
+
+def test_info_prints_roles(seq, capsys):
+    assert main(["info", seq]) == 0
+    out = capsys.readouterr().out
+    assert "4 frame(s) 1-4" in out and "depth" in out and "normal" in out
+
+
+def test_console_script_exit_codes(tmp_path):
+    exe = Path(sys.executable).with_name("npr-comp")
+    if not exe.exists():
+        pytest.skip("npr-comp console script not installed in this environment")
+    r = subprocess.run([str(exe), "run", str(tmp_path / "missing.json")], capture_output=True, text=True)
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert r.stderr.startswith("npr-comp: error: ")
+    r = subprocess.run([str(exe), "frobnicate"], capture_output=True, text=True)
+    assert r.returncode == 2

@@ -1,0 +1,183 @@
+"""Evaluator: pruning, channel needs, cache keys across frames, downstream-edit reuse, errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from npr_comp.errors import GraphError, NodeError, ParamError
+from npr_comp.evaluate import Evaluator, make_plan, run_frames
+from npr_comp.graph import Graph
+from npr_comp.image import Image, ImageMeta
+from npr_comp.registry import Context, Input, Param, node
+
+CALLS: dict[str, int] = {}
+SEEN_NEEDS: list[dict] = []
+
+
+def _count(ctx: Context) -> None:
+    CALLS[ctx.node] = CALLS.get(ctx.node, 0) + 1
+
+
+@node(
+    "TSource",
+    params=[Param.float("value", 1.0), Param.bool("per_frame", True)],
+    uses_frame=lambda p: p["per_frame"],
+    category="test",
+)
+def _t_source(ctx: Context, *, value: float, per_frame: bool) -> Image:
+    _count(ctx)
+    SEEN_NEEDS.append(dict(ctx.channels))
+    f = float(ctx.frame or 0) if per_frame else 0.0
+    planes = {c: np.full((4, 5), value + f, np.float32) for c in ("R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z")}
+    return Image(planes, ImageMeta(roles={"beauty": ("R", "G", "B", "A"), "depth": ("Z",),
+                                          "normal": ("N.X", "N.Y", "N.Z")}, frame=ctx.frame))
+
+
+@node("TConst", params=[Param.float("value", 2.0)], category="test")
+def _t_const(ctx: Context, *, value: float) -> Image:
+    _count(ctx)
+    return Image({"R": np.full((4, 5), value, np.float32)}, ImageMeta(roles={"beauty": ("R",)}))
+
+
+@node(
+    "TAdd",
+    inputs=[Input("a", needs=("beauty",)), Input("b", needs=("beauty",), passthrough=False, required=False)],
+    params=[Param.float("k", 0.0, min=-10, max=10)],
+    produces=("beauty",),
+    category="test",
+)
+def _t_add(ctx: Context, a: Image, b: Image | None, *, k: float) -> Image:
+    _count(ctx)
+    r = a["R"] + (b["R"] if b is not None else 0) + k
+    return a.with_channels({"R": r})
+
+
+@node("TDepthUser", inputs=[Input("a", needs=("depth",))], params=[], category="test")
+def _t_depth_user(ctx: Context, a: Image) -> Image:
+    _count(ctx)
+    return a.with_channels({"R": a.role_plane("depth") * 2})
+
+
+@node("TFail", inputs=[Input("a")], params=[Param.str("how", "user")], category="test")
+def _t_fail(ctx: Context, a: Image, *, how: str) -> Image:
+    if how == "user":
+        raise ParamError("bad thing")
+    raise RuntimeError("a bug")
+
+
+def doc(nodes: dict, outputs: dict) -> dict:
+    return {"version": 1, "nodes": nodes, "outputs": outputs}
+
+
+@pytest.fixture(autouse=True)
+def _reset():
+    CALLS.clear()
+    SEEN_NEEDS.clear()
+
+
+def test_prunes_to_requested_outputs():
+    g = Graph.from_dict(doc({
+        "src": {"op": "TSource"},
+        "a": {"op": "TAdd", "inputs": {"a": "src"}, "params": {"k": 1}},
+        "unused": {"op": "TAdd", "inputs": {"a": "src"}, "params": {"k": 5}},
+        "other_src": {"op": "TConst"},
+    }, {"main": "a"}))
+    out = Evaluator(g).evaluate(frame=1)
+    assert set(CALLS) == {"src", "a"}
+    assert np.all(out["a"]["R"] == 1 + 1 + 1)
+
+
+def test_frame_independent_nodes_compute_once_per_sequence():
+    g = Graph.from_dict(doc({
+        "src": {"op": "TSource"},
+        "tex": {"op": "TConst", "params": {"value": 3}},
+        "texadd": {"op": "TAdd", "inputs": {"a": "tex"}, "params": {"k": 1}},
+        "mix": {"op": "TAdd", "inputs": {"a": "src", "b": "texadd"}},
+    }, {"main": "mix"}))
+    ev = Evaluator(g, release=True)
+    for f in (1, 2, 3, 4):
+        out = ev.evaluate(frame=f)
+        assert np.all(out["mix"]["R"] == 1 + f + 4)
+    assert CALLS == {"src": 4, "tex": 1, "texadd": 1, "mix": 4}
+    assert ev.hits["tex"] == 3 and ev.hits["texadd"] == 3
+
+
+def test_downstream_edit_recomputes_only_downstream():
+    g = Graph.from_dict(doc({
+        "src": {"op": "TSource"},
+        "a": {"op": "TAdd", "inputs": {"a": "src"}, "params": {"k": 1}},
+        "b": {"op": "TAdd", "inputs": {"a": "a"}, "params": {"k": 1}},
+    }, {"main": "b"}))
+    ev = Evaluator(g)
+    ev.evaluate(frame=7)
+    g.nodes["b"].params["k"] = 2.0
+    out = ev.evaluate(frame=7)
+    assert CALLS == {"src": 1, "a": 1, "b": 2}
+    assert np.all(out["b"]["R"] == 1 + 7 + 1 + 2)
+    # an upstream edit recomputes it and everything below
+    g.nodes["a"].params["k"] = 3.0
+    ev.evaluate(frame=7)
+    assert CALLS == {"src": 1, "a": 2, "b": 3}
+
+
+def test_same_params_same_key_disabled_node_shares_key():
+    g = Graph.from_dict(doc({
+        "src": {"op": "TSource"},
+        "a": {"op": "TAdd", "inputs": {"a": "src"}, "params": {"k": 1}, "disable": True},
+    }, {"main": "a"}))
+    out = Evaluator(g).evaluate(frame=2)
+    assert "a" not in CALLS
+    assert np.all(out["a"]["R"] == 3)
+
+
+def test_channel_needs_flow_to_source():
+    g = Graph.from_dict(doc({
+        "src": {"op": "TSource"},
+        "d": {"op": "TDepthUser", "inputs": {"a": "src"}},
+        "a": {"op": "TAdd", "inputs": {"a": "d"}},
+        "w": {"op": "Write", "inputs": {"image": "a"}, "params": {"file": "x.exr", "channels": "rgba"}},
+    }, {"main": "w"}))
+    plan = make_plan(g)
+    needs = plan.source_needs["src"]
+    # Write needs beauty; TAdd produces beauty, so beauty still flows up through TAdd's own need;
+    # TDepthUser adds depth. Normals are never requested.
+    assert needs["roles"] == {"beauty", "depth"} and not needs["all"]
+
+
+def test_non_sink_output_requests_everything():
+    g = Graph.from_dict(doc({"src": {"op": "TSource"}, "d": {"op": "TDepthUser", "inputs": {"a": "src"}}},
+                            {"main": "d"}))
+    assert make_plan(g).source_needs["src"]["all"]
+
+
+def test_user_error_names_node_op_and_frame():
+    g = Graph.from_dict(doc({"src": {"op": "TSource"}, "bad": {"op": "TFail", "inputs": {"a": "src"}}},
+                            {"main": "bad"}))
+    with pytest.raises(NodeError, match=r"node 'bad' \(TFail\) at frame 3: bad thing"):
+        Evaluator(g).evaluate(frame=3)
+
+
+def test_bug_keeps_traceback_with_a_note():
+    g = Graph.from_dict(doc({"src": {"op": "TSource"},
+                             "bad": {"op": "TFail", "inputs": {"a": "src"}, "params": {"how": "bug"}}},
+                            {"main": "bad"}))
+    with pytest.raises(RuntimeError) as ei:
+        Evaluator(g).evaluate(frame=3)
+    assert any("node 'bad'" in n for n in ei.value.__notes__)
+
+
+def test_run_frames_skip_bad_frames_reports():
+    g = Graph.from_dict(doc({"src": {"op": "TSource"}, "bad": {"op": "TFail", "inputs": {"a": "src"}}},
+                            {"main": "bad"}))
+    rep = run_frames(g, [1, 2], skip_bad_frames=True)
+    assert [f for f, _ in rep.skipped] == [1, 2] and rep.frames == []
+    with pytest.raises(NodeError):
+        run_frames(g, [1, 2])
+
+
+def test_invalid_graph_refused_before_running():
+    g = Graph.from_dict(doc({"src": {"op": "TSource"}}, {"main": "src"}))
+    g.nodes["x"] = g.nodes["src"].__class__(op="TAdd", inputs={"a": "nope"})
+    with pytest.raises(GraphError, match="dangling reference 'nope'"):
+        Evaluator(g).evaluate(frame=1)
