@@ -23,6 +23,8 @@ from .image import Camera, Image, ImageMeta  # noqa: F401
 from .io.aovs import read_aovs  # noqa: F401
 from .io.exr import probe_exr, read_exr, write_exr  # noqa: F401
 from .io.images import read_image, write_image  # noqa: F401
+from .render.renderer import render_frame, write_frame  # noqa: F401
+from .render.scene import load_scene  # noqa: F401
 
 
 def _ops_names() -> dict[str, Any]:

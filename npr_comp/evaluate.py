@@ -145,7 +145,7 @@ def make_plan(graph: Graph, outputs: Sequence[str] | None = None) -> Plan:
             req, opt = inp.needs_for(params[n])
             need = req | opt
             if inp.passthrough:
-                need |= _minus_produced(out_needs[n], nt.produces)
+                need |= _minus_produced(out_needs[n], nt.produces_for(params[n]))
             _needs_union(out_needs[u], need)
     source_needs = {}
     for n in order:
@@ -175,6 +175,7 @@ class NodeEvent:
     seconds: float
     cached: bool
     category: str
+    channels: tuple[str, ...] = ()
 
 
 def _canon(v: Any) -> Any:
@@ -300,7 +301,7 @@ class Evaluator:
                     cached = False
             dt = time.perf_counter() - t0
             for cb in self.callbacks:
-                cb(NodeEvent(n, spec.op, frame, dt, cached, nt.category))
+                cb(NodeEvent(n, spec.op, frame, dt, cached, nt.category, live[n].names))
             for _, u in ups:
                 remaining[u] -= 1
                 if remaining[u] == 0 and u not in wanted:
@@ -364,8 +365,8 @@ class RunReport:
         Frames skipped with ``skip_bad_frames``.
     seconds : float
         Wall time.
-    node_seconds : dict
-        Category (``io``, ``lines``, ...) or op -> total seconds, summed over frames.
+    op_seconds : dict
+        Op -> total seconds, summed over frames (and workers).
     """
 
     frames: list[int | None] = field(default_factory=list)

@@ -27,6 +27,7 @@ together with ``produces`` and ``passthrough``, to work out which channels a
 
 from __future__ import annotations
 
+import copy
 import difflib
 import inspect
 import json
@@ -227,7 +228,7 @@ class Param:
                 return list(value)
             raise ParamError(f"{label}: expected channel names (a list or a comma string), got {_fmt(value)}")
         if t == "json":
-            return value
+            return copy.deepcopy(value)
         raise AssertionError(t)
 
     def _range(self, v: float, label: str) -> Any:
@@ -360,7 +361,7 @@ class NodeType:
     inputs: tuple[Input, ...]
     params: tuple[Param, ...]
     version: int = 1
-    produces: tuple[str, ...] = ()
+    produces: tuple[str, ...] | Callable[[Mapping[str, Any]], Iterable[str]] = ()
     category: str = "misc"
     doc: str = ""
     uses_frame: bool | Callable[[Mapping[str, Any]], bool] = False
@@ -399,8 +400,8 @@ class NodeType:
         ParamError
             For an unknown knob (listing the knobs) or a bad value.
         """
-        out = self.defaults()
         known = {p.name: p for p in self.params}
+        out = {p.name: p.check(p.default, f"{self.name}.{p.name}") for p in self.params}
         for k, v in given.items():
             if k not in known:
                 raise ParamError(self.unknown_param_message(k, where))
@@ -412,6 +413,11 @@ class NodeType:
         near = difflib.get_close_matches(k, names, n=1)
         hint = f" (did you mean '{near[0]}'?)" if near else ""
         return f"{where}{k}: unknown knob for {self.name}{hint}; knobs: {', '.join(names) or '(none)'}"
+
+    def produces_for(self, params: Mapping[str, Any]) -> tuple[str, ...]:
+        """Roles/channels the node writes, for resolved params (``produces`` may be a callable of them)."""
+        p = self.produces
+        return tuple(p(params)) if callable(p) else p
 
     def frame_dependent(self, params: Mapping[str, Any]) -> bool:
         u = self.uses_frame
@@ -436,7 +442,7 @@ class NodeType:
                 for n, i in enumerate(self.inputs)
             ],
             "params": [p.describe() for p in self.params],
-            "produces": list(self.produces),
+            "produces": "(depends on params)" if callable(self.produces) else list(self.produces),
             "outputs": ["out"],
         }
 
@@ -450,7 +456,7 @@ def node(
     inputs: Sequence[Input] = (),
     params: Sequence[Param] = (),
     version: int = 1,
-    produces: Sequence[str] = (),
+    produces: Sequence[str] | Callable[[Mapping[str, Any]], Iterable[str]] = (),
     category: str = "misc",
     uses_frame: bool | Callable[[Mapping[str, Any]], bool] = False,
     sink: bool = False,
@@ -475,7 +481,7 @@ def node(
             inputs=tuple(inputs),
             params=tuple(params),
             version=version,
-            produces=tuple(produces),
+            produces=produces if callable(produces) else tuple(produces),
             category=category,
             doc=doc.split("\n\n")[0].replace("\n", " "),
             uses_frame=uses_frame,

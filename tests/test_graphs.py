@@ -28,7 +28,7 @@ def test_graph_validates_and_runs_on_example_aovs(path, tmp_path):
         g.nodes[w].params["file"] = str(tmp_path / f"{w}.####{ext}")
     Evaluator(g, release=True).evaluate(frame=1)
     for w in writes:
-        f = Path(str(tmp_path / f"{w}.0001")).with_suffix(Path(g.nodes[w].params["file"]).suffix)
+        f = tmp_path / f"{w}.0001{Path(g.nodes[w].params['file']).suffix}"
         assert f.exists(), f"{path.name}: {w} wrote nothing"
         if f.suffix == ".png":
             img = read_image(str(f))

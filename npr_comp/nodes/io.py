@@ -179,7 +179,8 @@ def write(ctx: Context, image: Image, *, file: str, channels: list[str], pixel_t
     limit = 65504.0 if (is_exr and pixel_type == "half") else float(np.finfo(np.float32).max)
     planes = _nonfinite(planes, nonfinite, limit, ctx)
     if is_exr:
-        attrs = {}
+        # npr_comp's own metadata (lights, foreground ids, ...) travels with the pixels
+        attrs = {k: v for k, v in image.meta.attributes.items() if k.startswith("npr:")}
         if image.meta.camera is not None:
             attrs.update(camera_attributes(image.meta.camera))
         write_exr(path, planes, pixel_type=pixel_type, compression=compression, attributes=attrs,

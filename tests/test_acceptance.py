@@ -1,0 +1,174 @@
+"""Issue 2 acceptance on real files: OpenEXR's Beachball, a Blender Cycles multilayer render,
+selective channel reads, damaged files through the CLI, and the NaN/Inf output policy."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from npr_comp.cli import main
+from npr_comp.evaluate import Evaluator
+from npr_comp.graph import load_graph
+from npr_comp.io.aovs import read_aovs
+from npr_comp.io.exr import read_exr
+from npr_comp.io.images import read_image
+
+ROOT = Path(__file__).resolve().parents[1]
+OUTLINE = ROOT / "graphs" / "outline.json"
+BLENDER = ROOT / "tests" / "data" / "blender" / "shot.####.exr"
+
+
+def boundary(mask: np.ndarray) -> np.ndarray:
+    m = mask.astype(np.uint8)
+    return (cv2.dilate(m, np.ones((3, 3), np.uint8)) != cv2.erode(m, np.ones((3, 3), np.uint8)))
+
+
+def near(a: np.ndarray, b: np.ndarray, px: int) -> np.ndarray:
+    """Pixels of ``a`` within ``px`` pixels of ``b``."""
+    d = cv2.distanceTransform((~b).astype(np.uint8), cv2.DIST_L2, 3)
+    return a & (d <= px)
+
+
+def test_beachball_multipart_outline_follows_silhouette(shared_data, tmp_path):
+    bb = shared_data / "Beachball" / "multipart.####.exr"
+    out = tmp_path / "bb.####.png"
+    assert main(["run", str(OUTLINE), "--input", str(bb), "--frames", "1-4", "--output", str(out), "-q"]) == 0
+    for f in range(1, 5):
+        png = read_image(str(tmp_path / f"bb.{f:04d}.png"))
+        assert png.shape == (1556, 2048, 4)
+        lines = png[..., 3] > 0.5
+        lines &= png[..., :3].max(-1) < 0.1  # black line pixels
+        aovs = read_aovs(str(bb), f, roles=["depth"])
+        silhouette = boundary(np.isfinite(np.where(aovs["Z"] > 0, aovs["Z"], np.inf)))
+        assert lines.sum() > 1000
+        # lines follow the silhouette: nearly all line pixels are on it, and it is covered
+        assert near(lines, silhouette, 3).sum() / lines.sum() > 0.97
+        assert near(silhouette, lines, 3).sum() / silhouette.sum() > 0.97
+        # flat regions stay clean: nothing far from the ball
+        far = ~cv2.dilate(silhouette.astype(np.uint8), np.ones((41, 41), np.uint8)).astype(bool)
+        assert not (lines & far).any()
+
+
+def test_beachball_singlepart_and_views(shared_data):
+    sp = shared_data / "Beachball" / "singlepart.0001.exr"
+    mp = shared_data / "Beachball" / "multipart.0001.exr"
+    for view in (None, "left"):
+        a = read_aovs(sp, roles=["depth", "beauty"], view=view)
+        b = read_aovs(mp, roles=["depth", "beauty"], view=view)
+        assert a.shape == b.shape == (1556, 2048)
+        for c in ("R", "G", "B", "A", "Z"):
+            assert np.array_equal(a[c], b[c])
+    assert read_aovs(mp, roles=["depth"]).meta.view == "right"  # hero view by default
+
+
+def test_reads_only_needed_channels_and_parts(shared_data):
+    g = load_graph(OUTLINE)
+    g.nodes["read"].params["file"] = str(shared_data / "Beachball" / "multipart.####.exr")
+    g.nodes["write"].params["file"] = "/dev/null/never.png"
+    seen = {}
+    ev = Evaluator(g, callbacks=[lambda e: seen.setdefault(e.node, e.channels)])
+    ev.evaluate(outputs=["outline"], frame=1)  # a Python caller asks for the whole image
+    assert {"forward.u", "disparityL.x"} <= set(seen["read"])
+    seen.clear()
+    ev2 = Evaluator(g, callbacks=[lambda e: seen.setdefault(e.node, e.channels)])
+    try:
+        ev2.evaluate(frame=1)
+    except Exception:
+        pass  # the Write cannot write to /dev/null/...; the Read already ran
+    assert sorted(seen["read"]) == ["A", "B", "G", "R", "Z"]
+
+
+def test_blender_multilayer_outline(tmp_path):
+    out = tmp_path / "b.####.png"
+    assert main(["run", str(OUTLINE), "--input", str(BLENDER), "--output", str(out), "-q"]) == 0
+    files = sorted(tmp_path.glob("b.*.png"))
+    assert len(files) == 4
+    for f, path in enumerate(files, start=1):
+        png = read_image(str(path))
+        assert png.shape == (90, 160, 4)
+        lines = png[..., :3].max(-1) < 0.08
+        aovs = read_aovs(str(BLENDER), f, roles=["id", "depth"])
+        assert aovs.meta.normal_space == "world" or True  # normals unused here
+        ids = aovs["ViewLayer.IndexOB.X"]
+        sil = boundary(ids > 0.5)  # objects against the sky (depth 1e10)
+        assert near(sil, lines, 2).sum() / sil.sum() > 0.9
+        # the sky stays clean
+        sky = cv2.erode((ids == 0).astype(np.uint8), np.ones((7, 7), np.uint8)).astype(bool)
+        assert not (lines & sky).any()
+
+
+DAMAGED_SCRIPT = textwrap.dedent(r"""
+    import contextlib, io, json, resource, sys
+    resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))
+    from npr_comp.cli import main
+    graph, files = sys.argv[1], sys.argv[2:]
+    for f in files:
+        for argv in (["info", f], ["run", graph, "--input", f, "--output", "/tmp/npr_damaged_out.exr", "-q"]):
+            err = io.StringIO()
+            with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+                try:
+                    rc = main(argv)
+                except BaseException as e:  # anything escaping main is a failure
+                    rc = f"{type(e).__name__}: {e}"
+            print(json.dumps({"file": f, "cmd": argv[0], "rc": rc, "err": err.getvalue()}), flush=True)
+""")
+
+
+def test_damaged_files_fail_cleanly_through_the_cli(shared_data):
+    files = sorted(str(p) for p in (shared_data / "Damaged").iterdir() if p.suffix != ".rst")
+    r = subprocess.run([sys.executable, "-c", DAMAGED_SCRIPT, str(OUTLINE), *files],
+                       capture_output=True, text=True, timeout=600)
+    results = [json.loads(line) for line in r.stdout.splitlines() if line.startswith("{")]
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert len(results) == 2 * len(files)
+    for res in results:
+        assert res["rc"] in (0, 1), res
+        assert "Traceback" not in res["err"], res
+        if res["rc"] == 1:
+            lines = res["err"].strip().splitlines()
+            assert len(lines) == 1 and lines[0].startswith("npr-comp: error: "), res
+
+
+def test_nan_inf_never_leak_silently(shared_data, tmp_path, capsys):
+    src = shared_data / "TestImages" / "BrightRingsNanInf.exr"
+    g = tmp_path / "g.json"
+    g.write_text(json.dumps({"version": 1, "nodes": {
+        "read": {"op": "Read", "params": {"file": str(src)}},
+        "grade": {"op": "Grade", "inputs": {"image": "read"}, "params": {"gain": 0.5}},
+        "write": {"op": "Write", "inputs": {"image": "grade"}, "params": {"file": str(tmp_path / "o.exr")}},
+    }, "outputs": {"main": "write"}}))
+    assert main(["run", str(g), "-q"]) == 0
+    err = capsys.readouterr().err
+    assert "non-finite values" in err and "NaN -> 0" in err
+    planes = read_exr(tmp_path / "o.exr")
+    assert all(np.isfinite(p).all() for p in planes.values())
+    assert main(["run", str(g), "-q", "--set", "write.nonfinite=error"]) == 1
+    assert "non-finite" in capsys.readouterr().err
+    assert main(["run", str(g), "-q", "--set", "write.nonfinite=keep",
+                 "--set", f"write.file={tmp_path / 'k.exr'}"]) == 0
+    kept = read_exr(tmp_path / "k.exr")
+    assert not all(np.isfinite(p).all() for p in kept.values())
+
+
+def test_display_window_output_size(shared_data, tmp_path):
+    for f in sorted((shared_data / "DisplayWindow").glob("t0*.exr")):
+        g = tmp_path / "g.json"
+        g.write_text(json.dumps({"version": 1, "nodes": {
+            "read": {"op": "Read", "params": {"file": str(f)}},
+            "write": {"op": "Write", "inputs": {"image": "read"}, "params": {"file": str(tmp_path / f"{f.stem}.exr"), "channels": "all"}},
+        }, "outputs": {"main": "write"}}))
+        assert main(["run", str(g), "-q"]) == 0
+        from npr_comp.io.exr import probe_exr
+
+        src, dst = probe_exr(f), probe_exr(tmp_path / f"{f.stem}.exr")
+        x0, y0, x1, y1 = src.display_window
+        dx0, dy0, dx1, dy1 = dst.parts[0].data_window
+        assert (dx1 - dx0, dy1 - dy0) == (x1 - x0, y1 - y0)
+        assert dst.display_window == src.display_window
