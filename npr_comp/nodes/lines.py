@@ -1,0 +1,623 @@
+"""Line nodes (seed §3.1, §4.1, §4.2.1).
+
+Mattes: DepthEdges, NormalEdges, IdEdges, ColorEdges, SilhouetteEdges (V·N).
+Lines over the beauty: Outline (all detectors, outer/inner styling, AA,
+width reduction), DrawLines (draw any edge mattes), DoubleContour (Spindler's
+Sin City lines), CurvatureStrokes (Lake's stroke choice along traced
+contours) and ContourShake (Lee's hand-drawn multiple contours).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from ..camera import view_vectors
+from ..errors import ChannelError, ParamError
+from ..image import Image
+from ..ops import edges as ops
+from ..ops import strokes as sops
+from ..registry import Context, Input, Param, node
+from ._common import foreground_ids, get_depth, get_ids, get_normals, get_rgba, with_matte, with_rgba
+
+_CHANNEL_DOC = "Name of the output matte channel (added to the image; other channels pass through)."
+_OPERATOR_DOC = ("Edge operator: neighbour (4-neighbour differences, exact, fastest), sobel, scharr (3x3 gradients, "
+                 "thinned), laplacian (depth: second difference of inverse depth, immune to grazing planes).")
+_AA_DOC = ("Anti-aliasing: none (binary), fast (chamfer distance, 1/16 px), exact (Euclidean distance transform), "
+           "smooth (traced chains smoothed and drawn at 4x4 supersampling; no staircase).")
+_LINE_COLOR = [0.0, 0.0, 0.0, 1.0]
+
+
+def _makes(*keys: str, beauty: bool = True):
+    """``produces`` of a node: the beauty (when drawn) and the channels named by some knobs."""
+
+    def produces(p: Mapping[str, Any]) -> list[str]:
+        out = ["beauty"] if beauty and p.get("draw", True) else []
+        return out + [p[k] for k in keys if p.get(k)]
+
+    return produces
+
+
+def _present(img: Image) -> str:
+    return ", ".join(img.meta.available or img.names) or "(none)"
+
+
+def _normal_planes(img: Image) -> list[np.ndarray]:
+    """The normal AOV's three planes as they are (any space), without stacking."""
+    names = img.role("normal")
+    if len(names) < 3:
+        img.role_stack("normal", 3)  # raises, listing the channels
+    return [img[c] for c in names[:3]]
+
+
+def _perspective(img: Image) -> bool:
+    cam = img.meta.camera
+    return not (cam is not None and cam.projection == "orthographic")
+
+
+def _view(img: Image, yfov: float) -> np.ndarray:
+    """Per-pixel view vectors from the camera metadata, or from ``yfov`` (degrees, 0 = unknown: orthographic)."""
+    return view_vectors(img.shape, img.meta.camera, yfov=math.radians(yfov) if yfov > 0 else None,
+                        pixel_aspect=img.meta.pixel_aspect)
+
+
+def _color(value: Any, where: str, default: Sequence[float]) -> list[float]:
+    if value is None:
+        return list(default)
+    return Param.color("c", [0, 0, 0, 1]).check(value, where)
+
+
+def reduction_params() -> list[Param]:
+    return [
+        Param.float("reduction_min", 1.0, min=0.0, max=1.0,
+                    doc="Fraction of the width kept at reduction_end and beyond (1 = no width reduction)."),
+        Param.float("reduction_start", 0.0, min=0.0, unit="world",
+                    doc="Depth where the width starts to shrink."),
+        Param.float("reduction_end", 0.0, min=0.0, unit="world",
+                    doc="Depth where the width reaches reduction_min; <= reduction_start: this frame's nearest and "
+                    "farthest surface (can change from frame to frame)."),
+    ]
+
+
+def _widths(ctx: Context, img: Image, width: float, p: Mapping[str, Any]) -> float | np.ndarray:
+    """A constant width, or a per-pixel map when width reduction is on and the image has depth."""
+    if p["reduction_min"] >= 1.0 or width <= 0:
+        return width
+    if not img.has_role("depth"):
+        ctx.warn_once("reduction", "width reduction needs a depth AOV; lines keep their width")
+        return width
+    z = get_depth(img)
+    start, end = p["reduction_start"], p["reduction_end"]
+    if end <= start:
+        fin = z[np.isfinite(z)]
+        if fin.size == 0:
+            return width
+        start, end = float(fin.min()), float(fin.max())
+        if end <= start:
+            return width
+    return ops.reduced_widths(z, width, start=start, end=end, minimum=p["reduction_min"])
+
+
+# ---------------------------------------------------------------------------
+# matte nodes
+# ---------------------------------------------------------------------------
+@node(
+    "DepthEdges",
+    inputs=[Input("aovs", needs=("depth",), doc="Image with a depth AOV.")],
+    params=[
+        Param.float("threshold", 0.05, min=1e-6, max=1e6, unit="relative",
+                    doc="Relative depth jump that makes an edge (0.05 = 5 %); scale-invariant."),
+        Param.choice("operator", "neighbour", ops.EDGE_OPERATORS, doc=_OPERATOR_DOC),
+        Param.str("channel", "edges.depth", doc=_CHANNEL_DOC),
+    ],
+    produces=_makes("channel", beauty=False),
+    category="lines",
+    version=2,
+)
+def depth_edges(ctx: Context, aovs: Image, *, threshold: float, operator: str, channel: str) -> Image:
+    """Depth (C0) discontinuities as a matte, on the near side of each step (§3.1, Fig. 10b)."""
+    e = ops.depth_edges(get_depth(aovs), threshold=threshold, operator=operator, background="inf",
+                        perspective=_perspective(aovs))
+    return with_matte(aovs, channel, e)
+
+
+@node(
+    "NormalEdges",
+    inputs=[Input("aovs", needs=lambda p: ["normal", "depth"] if p["skip_far_side"] else ["normal"],
+                  doc="Image with a normal AOV (and depth for skip_far_side).")],
+    params=[
+        Param.float("threshold", 40.0, min=0.01, max=179.99, unit="deg", doc="Crease angle that makes an edge."),
+        Param.bool("skip_far_side", False, doc="Use depth to keep creases off the far side of silhouettes (as Outline does)."),
+        Param.choice("operator", "neighbour", ops.EDGE_OPERATORS, doc=_OPERATOR_DOC),
+        Param.str("channel", "edges.normal", doc=_CHANNEL_DOC),
+    ],
+    produces=_makes("channel", beauty=False),
+    category="lines",
+    version=2,
+)
+def normal_edges(ctx: Context, aovs: Image, *, threshold: float, skip_far_side: bool, operator: str,
+                 channel: str) -> Image:
+    """Normal (C1, crease) discontinuities as a matte (§3.1, Fig. 10d)."""
+    n = _normal_planes(aovs)  # the angle between normals does not depend on their space
+    depth = get_depth(aovs) if skip_far_side else None
+    return with_matte(aovs, channel, ops.normal_edges(n, threshold=threshold, operator=operator, depth=depth))
+
+
+@node(
+    "IdEdges",
+    inputs=[Input("aovs", needs=("id",), optional_needs=("depth",), doc="Image with an object-id AOV.")],
+    params=[Param.str("channel", "edges.id", doc=_CHANNEL_DOC)],
+    produces=_makes("channel", beauty=False),
+    category="lines",
+)
+def id_edges(ctx: Context, aovs: Image, *, channel: str) -> Image:
+    """Object-id boundaries as a matte (on the nearer object when depth is present)."""
+    depth = get_depth(aovs) if aovs.has_role("depth") else None
+    return with_matte(aovs, channel, ops.id_edges(get_ids(aovs), depth=depth, background="inf"))
+
+
+@node(
+    "ColorEdges",
+    inputs=[Input("aovs", needs=("beauty",), doc="Image with a beauty.")],
+    params=[
+        Param.float("threshold", 0.1, min=1e-6, max=1e6, unit="linear", doc="Colour difference that makes an edge."),
+        Param.choice("operator", "neighbour", ops.EDGE_OPERATORS, doc=_OPERATOR_DOC),
+        Param.str("channel", "edges.color", doc=_CHANNEL_DOC),
+    ],
+    produces=_makes("channel", beauty=False),
+    category="lines",
+)
+def color_edges(ctx: Context, aovs: Image, *, threshold: float, operator: str, channel: str) -> Image:
+    """Colour-buffer edges, for comparison: they miss same-coloured overlaps and find texture (§3.1)."""
+    rgb = get_rgba(aovs)[..., :3]
+    return with_matte(aovs, channel, ops.color_edges(rgb, threshold=threshold, operator=operator))
+
+
+@node(
+    "SilhouetteEdges",
+    inputs=[Input("aovs", needs=("normal",), doc="Image with normals (and camera metadata for perspective views).")],
+    params=[
+        Param.float("threshold", 0.15, min=1e-4, max=1.0, doc="V·N at or below which a pixel is on the silhouette band (eq 22)."),
+        Param.float("softness", 0.5, min=0.0, max=1.0, doc="0: binary band; > 0: coverage fading out over this fraction of the threshold."),
+        Param.float("yfov", 0.0, min=0.0, max=179.0, unit="deg",
+                    doc="Vertical field of view when the image has no camera metadata (0: orthographic view vectors)."),
+        Param.str("channel", "edges.vn", doc=_CHANNEL_DOC),
+    ],
+    produces=_makes("channel", beauty=False),
+    category="lines",
+)
+def silhouette_edges(ctx: Context, aovs: Image, *, threshold: float, softness: float, yfov: float,
+                     channel: str) -> Image:
+    """V·N silhouettes (eq 21–22) with per-pixel view vectors from the camera or yfov."""
+    n = get_normals(aovs)
+    return with_matte(aovs, channel, ops.silhouette_edges(n, _view(aovs, yfov), threshold=threshold, softness=softness))
+
+
+# ---------------------------------------------------------------------------
+# Outline
+# ---------------------------------------------------------------------------
+def detect_lines(ctx: Context, img: Image, *, operator: str = "neighbour", depth_threshold: float = 0.05,
+                 normal_threshold: float = 40.0, use_depth: bool = True, use_normal: bool = True,
+                 use_id: bool = True, use_vn: bool = False, vn_threshold: float = 0.15, use_color: bool = False,
+                 color_threshold: float = 0.1, yfov: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Outer (silhouette) and inner (crease/id/colour) edge masks, plus the V·N band coverage.
+
+    Outer: depth discontinuities, id boundaries with the background, and the
+    V·N band. Inner: creases, id boundaries between objects that are not
+    depth steps, colour edges.
+
+    Raises
+    ------
+    ChannelError
+        None of the enabled detectors has its AOV.
+    """
+    h, w = img.shape
+    outer = np.zeros((h, w), bool)
+    inner = np.zeros((h, w), bool)
+    vn = None
+    used = False
+    depth = get_depth(img) if img.has_role("depth") else None
+    if use_depth and depth is not None:
+        outer |= ops.depth_edges(depth, threshold=depth_threshold, operator=operator, background="inf",
+                                 perspective=_perspective(img)) > 0
+        used = True
+    if use_normal and img.has_role("normal"):
+        inner |= ops.normal_edges(_normal_planes(img), threshold=normal_threshold, operator=operator,
+                                  depth=depth, depth_threshold=depth_threshold) > 0
+        used = True
+    if use_id and img.has_role("id"):
+        ids = get_ids(img)
+        ide = ops.id_edges(ids, depth=depth, background="inf") > 0
+        if depth is not None:
+            bg = ops.background_adjacent(depth)
+        else:
+            zero = np.rint(ids) == 0
+            bg = np.zeros((h, w), bool)
+            bg[:, :-1] |= zero[:, 1:]
+            bg[:, 1:] |= zero[:, :-1]
+            bg[:-1] |= zero[1:]
+            bg[1:] |= zero[:-1]
+        outer |= ide & bg
+        inner |= ide & ~bg
+        used = True
+    if use_vn and img.has_role("normal"):
+        try:
+            n_cam = get_normals(img)
+        except ChannelError as e:
+            ctx.warn_once("vn", f"no V·N silhouettes: {e}")
+        else:
+            vn = ops.silhouette_edges(n_cam, _view(img, yfov), threshold=vn_threshold, softness=0.5)
+            used = True
+    if use_color and img.has_role("beauty"):
+        inner |= ops.color_edges(get_rgba(img)[..., :3], threshold=color_threshold, operator=operator) > 0
+        used = True
+    if not used:
+        raise ChannelError(
+            "line detection needs a depth, normal or id AOV (with its use_* knob on); "
+            f"channels present: {_present(img)}"
+        )
+    inner &= ~outer
+    return outer, inner, vn
+
+
+def detection_params() -> list[Param]:
+    return [
+        Param.float("depth_threshold", 0.05, min=1e-6, max=1e6, unit="relative", doc="Relative depth jump (0.05 = 5 %)."),
+        Param.float("normal_threshold", 40.0, min=0.01, max=179.99, unit="deg", doc="Crease angle."),
+        Param.choice("operator", "neighbour", ops.EDGE_OPERATORS, doc=_OPERATOR_DOC),
+        Param.bool("use_depth", True, doc="Draw depth discontinuities (outer lines)."),
+        Param.bool("use_normal", True, doc="Draw creases from normals (inner lines)."),
+        Param.bool("use_id", True, doc="Draw object-id boundaries (outer against the background, else inner)."),
+        Param.bool("use_vn", False, doc="Add the V·N silhouette band (eq 21–22; outer); its width comes from vn_threshold and the curvature."),
+        Param.float("vn_threshold", 0.15, min=1e-4, max=1.0, doc="V·N band threshold (eq 22)."),
+        Param.float("yfov", 0.0, min=0.0, max=179.0, unit="deg",
+                    doc="Vertical field of view for V·N when the image has no camera metadata (0: orthographic)."),
+        Param.bool("use_color", False, doc="Add colour-buffer edges (inner; for comparison, see the docs)."),
+        Param.float("color_threshold", 0.1, min=1e-6, max=1e6, unit="linear", doc="Colour difference for use_color."),
+    ]
+
+
+def _detect(ctx: Context, img: Image, p: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    keys = ("operator", "depth_threshold", "normal_threshold", "use_depth", "use_normal", "use_id", "use_vn",
+            "vn_threshold", "use_color", "color_threshold", "yfov")
+    return detect_lines(ctx, img, **{k: p[k] for k in keys})
+
+
+def _rgba_planes(img: Image, background: Sequence[float]) -> np.ndarray:
+    """A ``(4, H, W)`` float32 copy of the beauty (alpha 1 when it has none), or ``background`` without one."""
+    h, w = img.shape
+    out = np.empty((4, h, w), np.float32)
+    if not img.has_role("beauty"):
+        out[:] = np.asarray(background, np.float32)[:, None, None]
+        return out
+    names = img.role("beauty")
+    n = min(len(names), 4)
+    for i in range(3):
+        if i < n:
+            out[i] = img[names[i]]
+        elif n == 1:
+            out[i] = out[0]
+        else:
+            out[i] = 0.0
+    if n == 4:
+        out[3] = img[names[3]]
+    else:
+        out[3] = 1.0
+    return out
+
+
+def _over(planes: np.ndarray, cov: np.ndarray, color: Sequence[float]) -> np.ndarray:
+    """Line colour over ``(4, H, W)`` planes with coverage, in place, touching only covered pixels (as ops.draw_lines)."""
+    flat = cov.reshape(-1)
+    idx = np.flatnonzero(flat > 0)
+    if idx.size:
+        c = np.clip(flat[idx], 0.0, 1.0) * np.float32(color[3])
+        with np.errstate(invalid="ignore", over="ignore"):  # a beauty holding inf stays non-finite
+            _over_pixels(planes, idx, c, color)
+    return planes
+
+
+def _over_pixels(planes: np.ndarray, idx: np.ndarray, c: np.ndarray, color: Sequence[float]) -> None:
+    for k in range(4):
+        pv = planes[k].reshape(-1)
+        v = pv[idx]
+        if k < 3:
+            pv[idx] = v + (np.float32(color[k]) - v) * c
+        else:
+            pv[idx] = v + c * (1 - v)
+
+
+def _finish(img: Image, planes: np.ndarray | None, channel: str, cov: np.ndarray) -> Image:
+    out = with_rgba(img, planes.transpose(1, 2, 0)) if planes is not None else img
+    return with_matte(out, channel, cov) if channel else out
+
+
+def _combine(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return 1.0 - (1.0 - a) * (1.0 - b)
+
+
+@node(
+    "Outline",
+    inputs=[
+        Input("image", needs=(), optional_needs=("beauty", "depth", "normal", "id"),
+              doc="Image with beauty and whichever of depth, normals, ids it has."),
+    ],
+    params=[
+        *detection_params(),
+        Param.choice("lines", "all", ["all", "outer", "inner"], doc="Which lines to draw: all, outer (silhouettes) or inner (creases, ids)."),
+        Param.int("min_pixels", 0, min=0, max=1000000, doc="Drop edge specks of fewer pixels (8-connected), e.g. from stray depth samples; 0: keep all."),
+        Param.float("width", 2.0, min=0.0, max=256.0, unit="px", pixel_sized=True, doc="Width of the outer lines (and the inner ones, times inner_scale)."),
+        Param.float("inner_scale", 1.0, min=0.0, max=16.0, doc="Inner line width as a fraction of width."),
+        Param.color("color", _LINE_COLOR, doc="Line colour (RGBA, linear)."),
+        Param.json("inner_color", None, doc="Inner line colour (RGBA); null: the same as color."),
+        Param.choice("aa", "fast", ops.AA_MODES, doc=_AA_DOC),
+        *reduction_params(),
+        Param.bool("draw", True, doc="Draw the lines over the beauty; false: only store their coverage in channel."),
+        Param.color("background", [1.0, 1.0, 1.0, 1.0], doc="Paper colour when the input has no beauty."),
+        Param.str("channel", "lines", doc="Also store the line coverage in this channel (empty: don't)."),
+    ],
+    produces=_makes("channel"),
+    category="lines",
+    version=2,
+)
+def outline(ctx: Context, image: Image, *, depth_threshold: float, normal_threshold: float, operator: str,
+            use_depth: bool, use_normal: bool, use_id: bool, use_vn: bool, vn_threshold: float, yfov: float,
+            use_color: bool, color_threshold: float, lines: str, min_pixels: int, width: float, inner_scale: float,
+            color: list[float], inner_color: Any, aa: str, reduction_min: float, reduction_start: float,
+            reduction_end: float, draw: bool, background: list[float], channel: str) -> Image:
+    """Depth + normal + id (+ V·N, colour) lines drawn over the beauty (§3.1, Fig. 10e).
+
+    Outer lines (silhouettes) and inner lines (creases, id boundaries
+    between objects) can be drawn with their own width and colour; widths can
+    shrink with distance. Uses whichever AOVs the image has (at least one);
+    without a beauty the lines are drawn on ``background``.
+    """
+    p = locals()
+    icolor = _color(inner_color, f"{ctx.node or 'Outline'}.inner_color", color)
+    outer, inner, vn = _detect(ctx, image, p)
+    if min_pixels > 1:
+        keep = ops.despeckle(outer | inner, min_pixels=min_pixels)
+        outer &= keep
+        inner &= keep
+    if lines == "outer":
+        inner[:] = False
+    elif lines == "inner":
+        outer[:] = False
+        vn = None
+    w_out = _widths(ctx, image, width, p)
+    w_in = _widths(ctx, image, width * inner_scale, p)
+    same = inner_scale == 1.0 and icolor == list(color)
+    if same:
+        cov_o = ops.line_coverage(outer | inner, width=w_out, aa=aa)
+        cov_i = np.zeros_like(cov_o)
+    else:
+        cov_o = ops.line_coverage(outer, width=w_out, aa=aa)
+        cov_i = ops.line_coverage(inner, width=w_in, aa=aa)
+    if vn is not None:
+        cov_o = np.maximum(cov_o, vn)
+    total = _combine(cov_o, cov_i) if not same else cov_o
+    planes = None
+    if draw:
+        planes = _rgba_planes(image, background)
+        if not same:
+            _over(planes, cov_i, icolor)
+        _over(planes, cov_o, color)
+    return _finish(image, planes, channel, total)
+
+
+@node(
+    "DrawLines",
+    inputs=[Input("image", needs=lambda p: list(p["channels"]), optional_needs=("beauty", "depth"),
+                  doc="Image with edge mattes (from DepthEdges, NormalEdges, ...).")],
+    params=[
+        Param.channels("channels", ["edges.depth"], doc="Edge matte channels to draw (>= 0.5 is an edge pixel), unioned."),
+        Param.float("width", 2.0, min=0.0, max=256.0, unit="px", pixel_sized=True, doc="Line width."),
+        Param.color("color", _LINE_COLOR, doc="Line colour (RGBA, linear)."),
+        Param.choice("aa", "fast", ops.AA_MODES, doc=_AA_DOC),
+        *reduction_params(),
+        Param.bool("draw", True, doc="Draw over the beauty; false: only store the coverage."),
+        Param.color("background", [1.0, 1.0, 1.0, 1.0], doc="Paper colour when the input has no beauty."),
+        Param.str("channel", "lines", doc="Store the line coverage in this channel (empty: don't)."),
+    ],
+    produces=_makes("channel"),
+    category="lines",
+)
+def draw_lines(ctx: Context, image: Image, *, channels: list[str], width: float, color: list[float], aa: str,
+               reduction_min: float, reduction_start: float, reduction_end: float, draw: bool,
+               background: list[float], channel: str) -> Image:
+    """Edge mattes turned into anti-aliased lines of a width (reduced with distance) over the beauty."""
+    if not channels:
+        raise ParamError(f"{ctx.node or 'DrawLines'}.channels: give at least one edge matte channel")
+    masks = [np.nan_to_num(image[c]) >= 0.5 for c in channels]
+    edges = np.logical_or.reduce(masks)
+    cov = ops.line_coverage(edges, width=_widths(ctx, image, width, locals()), aa=aa)
+    planes = _over(_rgba_planes(image, background), cov, color) if draw else None
+    return _finish(image, planes, channel, cov)
+
+
+# ---------------------------------------------------------------------------
+# DoubleContour (Spindler, Sin City)
+# ---------------------------------------------------------------------------
+def _foreground_mask(ctx: Context, img: Image, ids_param: Any) -> np.ndarray:
+    h, w = img.shape
+    if ids_param is not None and not (isinstance(ids_param, list) and all(
+            isinstance(i, (int, float)) and not isinstance(i, bool) and float(i).is_integer() for i in ids_param)):
+        raise ParamError(f"{ctx.node or 'DoubleContour'}.foreground_ids: expected a list of integer ids or null, "
+                         f"got {ids_param!r}")
+    if img.has_role("id"):
+        ids = np.rint(get_ids(img))
+        fg_ids = None if ids_param is None else foreground_ids(img, [int(i) for i in ids_param])
+        if fg_ids is None:
+            return ids > 0
+        return np.isin(ids, np.asarray(fg_ids, ids.dtype))
+    if ids_param:
+        ctx.warn_once("noid", "no id AOV: every surface counts as foreground")
+    if img.has_role("depth"):
+        return np.isfinite(get_depth(img))
+    return np.ones((h, w), bool)
+
+
+def _foreground_boundaries(ids: np.ndarray, fg: np.ndarray, depth: np.ndarray | None, threshold: float) -> np.ndarray:
+    """Foreground pixels on an id boundary, unless the other side is a nearer foreground object or an occluder.
+
+    Where a foreground object meets a background object at about the same
+    depth (a cone standing on the ground) the line stays on the foreground
+    side, whichever is nearer by a hair.
+    """
+    out = np.zeros(ids.shape, bool)
+    z = depth if depth is not None else np.ones(ids.shape, np.float32)
+    k = np.float32(1.0 + threshold)
+    for axis in (1, 0):
+        sl = ((slice(None), slice(None, -1)), (slice(None), slice(1, None))) if axis == 1 else \
+             ((slice(None, -1), slice(None)), (slice(1, None), slice(None)))
+        ia, ib = ids[sl[0]], ids[sl[1]]
+        fa, fb = fg[sl[0]], fg[sl[1]]
+        za, zb = z[sl[0]], z[sl[1]]
+        diff = ia != ib
+        with np.errstate(invalid="ignore"):
+            a_behind = (za > zb) | ((za == zb) & (ia < ib))  # a farther than b (ties: id order)
+            occl_a = zb * k < za  # b clearly in front of a
+            occl_b = za * k < zb
+        out[sl[0]] |= diff & fa & ((~fb & ~occl_a) | (fb & ~a_behind))
+        out[sl[1]] |= diff & fb & ((~fa & ~occl_b) | (fa & a_behind))
+    return out
+
+
+@node(
+    "DoubleContour",
+    inputs=[Input("image", needs=(), optional_needs=("beauty", "depth", "id"),
+                  doc="Image with depth and/or object ids (beauty optional).")],
+    params=[
+        Param.float("white_width", 4.0, min=0.0, max=256.0, unit="px", pixel_sized=True, doc="Width of the thick white line."),
+        Param.float("black_width", 1.0, min=0.0, max=64.0, unit="px", pixel_sized=True, doc="Width of each thin black outline."),
+        Param.json("foreground_ids", [], doc="Ids of the foreground objects; []: the header's npr:foregroundIds "
+                   "(every object id > 0 when absent); null: every object id > 0."),
+        Param.float("depth_threshold", 0.05, min=1e-6, max=1e6, unit="relative", doc="Relative depth jump of a silhouette."),
+        Param.choice("operator", "neighbour", ops.EDGE_OPERATORS, doc=_OPERATOR_DOC),
+        Param.color("white_color", [1.0, 1.0, 1.0, 1.0], doc="Colour of the thick line (RGBA)."),
+        Param.color("black_color", [0.0, 0.0, 0.0, 1.0], doc="Colour of the outlines (RGBA)."),
+        Param.choice("aa", "fast", ops.AA_MODES, doc=_AA_DOC),
+        Param.color("background", [0.0, 0.0, 0.0, 1.0], doc="Colour under the lines when the input has no beauty."),
+        Param.str("channel", "lines.double", doc="Store the coverage of the whole double line here (empty: don't)."),
+    ],
+    produces=_makes("channel"),
+    category="lines",
+)
+def double_contour(ctx: Context, image: Image, *, white_width: float, black_width: float, foreground_ids: Any,
+                   depth_threshold: float, operator: str, white_color: list[float], black_color: list[float],
+                   aa: str, background: list[float], channel: str) -> Image:
+    """Spindler's double contour lines (§4.2.1, Sin City): a thick white line between thin black outlines.
+
+    Drawn along the silhouettes of the foreground objects only: depth steps
+    and id boundaries whose near side is a foreground pixel.
+    """
+    if not (image.has_role("depth") or image.has_role("id")):
+        raise ChannelError(f"DoubleContour needs a depth or id AOV; channels present: {_present(image)}")
+    fg = _foreground_mask(ctx, image, foreground_ids)
+    depth = get_depth(image) if image.has_role("depth") else None
+    edges = np.zeros(image.shape, bool)
+    if depth is not None:
+        edges |= ops.depth_edges(depth, threshold=depth_threshold, operator=operator, background="inf",
+                                 perspective=_perspective(image)) > 0
+    edges &= fg
+    if image.has_role("id"):
+        edges |= _foreground_boundaries(np.rint(get_ids(image)), fg, depth, depth_threshold)
+    total, white = ops.double_contour(edges, white_width=white_width, black_width=black_width, aa=aa)
+    planes = _over(_over(_rgba_planes(image, background), total, black_color), white, white_color)
+    return _finish(image, planes, channel, total)
+
+
+# ---------------------------------------------------------------------------
+# CurvatureStrokes (Lake eq 3, image-space)
+# ---------------------------------------------------------------------------
+def _source_mask(ctx: Context, img: Image, channel: str, p: Mapping[str, Any]) -> np.ndarray:
+    if channel:
+        return np.nan_to_num(img[channel]) >= 0.5
+    outer, inner, _ = _detect(ctx, img, p)
+    return outer | inner
+
+
+@node(
+    "CurvatureStrokes",
+    inputs=[Input("image", needs=lambda p: [p["source"]] if p["source"] else [],
+                  optional_needs=("beauty", "depth", "normal", "id"),
+                  doc="Image with a line matte (source) or the AOVs to detect lines from.")],
+    params=[
+        Param.str("source", "", doc="Line matte/coverage channel to trace (>= 0.5 is line); empty: detect lines like Outline."),
+        *detection_params(),
+        Param.float("stroke_length", 24.0, min=2.0, max=4096.0, unit="px", pixel_sized=True, doc="Arc length of each stroke."),
+        Param.float("width", 2.5, min=0.1, max=128.0, unit="px", pixel_sized=True, doc="Stroke thickness."),
+        Param.float("angle", 12.0, min=0.0, max=180.0, unit="deg",
+                    doc="Eq 3's threshold d: turns beyond it get the leftward/rightward stroke textures."),
+        Param.float("bow", 1.5, min=0.0, max=64.0, unit="px", pixel_sized=True, doc="Bend of the leftward/rightward textures."),
+        Param.float("overlap", 0.2, min=0.0, max=0.9, doc="Fraction of a stroke shared with the next one."),
+        Param.float("smoothing", 1.5, min=0.0, max=32.0, unit="px", pixel_sized=True, doc="Smoothing of the traced contours."),
+        Param.color("color", _LINE_COLOR, doc="Stroke colour (RGBA)."),
+        Param.bool("draw", True, doc="Draw over the beauty; false: only store the coverage."),
+        Param.color("background", [1.0, 1.0, 1.0, 1.0], doc="Paper colour when the input has no beauty."),
+        Param.str("channel", "strokes", doc="Store the stroke coverage here (empty: don't)."),
+    ],
+    produces=_makes("channel"),
+    category="lines",
+)
+def curvature_strokes(ctx: Context, image: Image, *, source: str, depth_threshold: float, normal_threshold: float,
+                      operator: str, use_depth: bool, use_normal: bool, use_id: bool, use_vn: bool,
+                      vn_threshold: float, yfov: float, use_color: bool, color_threshold: float,
+                      stroke_length: float, width: float, angle: float, bow: float, overlap: float,
+                      smoothing: float, color: list[float], draw: bool, background: list[float],
+                      channel: str) -> Image:
+    """Lake's curvature-dependent strokes (eq 3) along contours traced in image space (OpenCV).
+
+    Contours are cut into strokes; each stroke's turning angle picks a
+    leftward, straight or rightward stroke texture, mapped onto the quad
+    over its chord.
+    """
+    mask = _source_mask(ctx, image, source, locals())
+    cov = sops.curvature_strokes(mask, stroke_length=stroke_length, width=width, angle=angle, bow=bow,
+                                 overlap=overlap, smoothing=smoothing, thin=True)
+    planes = _over(_rgba_planes(image, background), cov, color) if draw else None
+    return _finish(image, planes, channel, cov)
+
+
+# ---------------------------------------------------------------------------
+# ContourShake (Lee 2006)
+# ---------------------------------------------------------------------------
+@node(
+    "ContourShake",
+    inputs=[Input("image", needs=lambda p: [p["channel"]], optional_needs=("beauty",),
+                  doc="Image with a line coverage channel (e.g. Outline's 'lines', with draw off).")],
+    params=[
+        Param.str("channel", "lines", doc="Line coverage channel to shake (1 = full line)."),
+        Param.float("amplitude", 1.5, min=0.0, max=256.0, unit="px", pixel_sized=True, doc="a: range of the sine error (eq 15); 0 = no shaking."),
+        Param.float("period", 90.0, min=1.0, max=1e5, unit="px", pixel_sized=True, doc="2π/b: period of the sine error."),
+        Param.float("randomness", 0.5, min=0.0, max=10.0, doc="max|r| / a: random offset per grid vertex (eq 15's r)."),
+        Param.int("copies", 3, min=1, max=16, doc="Overlapping distorted copies (strokes); they darken where they overlap."),
+        Param.float("light", 1.0, min=0.0, max=1.0, doc="l_c, the contour light factor of eq 14."),
+        Param.int("cell", 24, min=2, max=4096, unit="px", pixel_sized=True, doc="Size of the grid rectangles."),
+        Param.int("seed", 0, min=0, max=2**31 - 1, doc="Random seed."),
+        Param.int("boil", 0, min=0, max=100000, unit="frames", doc="New random offsets every this many frames (line boil); 0 = never."),
+        Param.bool("draw", True, doc="Draw the shaken lines over the beauty."),
+        Param.color("color", [0.12, 0.12, 0.14, 1.0], doc="Line colour (RGBA)."),
+        Param.color("background", [1.0, 1.0, 1.0, 1.0], doc="Paper colour when the input has no beauty."),
+        Param.str("out_channel", "", doc="Channel for the shaken coverage; empty: replace channel."),
+    ],
+    produces=lambda p: (["beauty"] if p["draw"] else []) + [p["out_channel"] or p["channel"]],
+    category="lines",
+    uses_frame=lambda p: p["boil"] > 0,
+)
+def contour_shake(ctx: Context, image: Image, *, channel: str, amplitude: float, period: float, randomness: float,
+                  copies: int, light: float, cell: int, seed: int, boil: int, draw: bool, color: list[float],
+                  background: list[float], out_channel: str) -> Image:
+    """Lee's hand-drawn contours (§4.1, eq 14–15): several copies redrawn through a shaken grid.
+
+    Deterministic for (seed, frame // boil); with boil 0 the result does not
+    depend on the frame.
+    """
+    key = sops.boil_key(ctx.frame, boil)
+    cov = sops.shake_contours(image[channel], amplitude=amplitude, period=period, randomness=randomness,
+                              copies=copies, light=light, cell=cell, seed=seed, key=key)
+    planes = _over(_rgba_planes(image, background), cov, color) if draw else None
+    return _finish(image, planes, out_channel or channel, cov)

@@ -1,0 +1,161 @@
+"""Pencil node (seed §4.1): tonal-art-map hatching that follows the form, on paper (eq 16–17, Fig. 25–34)."""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from ..errors import ChannelError, InputError, ParamError
+from ..image import Image
+from ..ops import pencil as ops
+from ..registry import Context, Input, Param, node
+from ._common import foreground_ids as _fg_ids
+from ._common import get_ids, get_normals, get_rgba, with_matte, with_rgba
+from .shading import light_params, resolve_light, shadow_plane, surface_mask
+
+
+def _needs(p: Mapping[str, Any]) -> list[str]:
+    out = []
+    if p["tone"] == "diffuse" or p["direction"] != "screen":
+        out.append("normal")
+    if p["tone"] == "luminance":
+        out.append("beauty")
+    return out
+
+
+@lru_cache(maxsize=4)
+def _user_paper(path: str, mtime: int, h: int, w: int) -> np.ndarray:
+    from ..io.images import read_image
+
+    img = np.asarray(read_image(path), np.float32)
+    if img.ndim == 3:
+        img = img[..., :3].mean(axis=-1) if img.shape[2] >= 3 else img[..., 0]
+    img = np.nan_to_num(img)
+    reps = (math.ceil(h / img.shape[0]), math.ceil(w / img.shape[1]))
+    tiled = np.tile(img, reps)[:h, :w]
+    lo, hi = float(tiled.min()), float(tiled.max())
+    out = (tiled - lo) / (hi - lo) if hi > lo else np.full((h, w), 0.5, np.float32)
+    out = out.astype(np.float32)
+    out.setflags(write=False)
+    return out
+
+
+def _paper(ctx: Context, shape: tuple[int, int], paper: str, seed: int, scale: float, fibres: float) -> np.ndarray:
+    if not paper:
+        return ops.pencil_paper(shape, seed=seed, scale=scale, fibres=fibres)
+    path = str(ctx.resolve_path(paper))
+    if not os.path.exists(path):
+        raise InputError(f"{ctx.node or 'Pencil'}.paper: {path}: no such file")
+    return _user_paper(path, os.stat(path).st_mtime_ns, shape[0], shape[1])
+
+
+@node(
+    "Pencil",
+    inputs=[Input("image", needs=_needs, optional_needs=("depth", "beauty", "shadow", "id"),
+                  doc="AOVs: normals (tone from N·L, stroke directions) or a beauty (tone from luminance).")],
+    params=[
+        Param.choice("tone", "diffuse", ["diffuse", "luminance"],
+                     doc="Decision parameter: diffuse = N·L (times the light's shadow matte), luminance = the beauty's."),
+        *light_params(),
+        Param.bool("shadows", True, doc="Multiply N·L by the light's shadow matte when the image has one."),
+        Param.float("ambient", 0.1, min=0.0, max=1.0, doc="Tone floor: tone = ambient + (1 - ambient) N·L."),
+        Param.float("exposure", 1.0, min=0.0, max=16.0, doc="Multiplier of the decision parameter before clipping."),
+        Param.float("background_hatching", 0.35, min=0.0, max=1.0,
+                    doc="Hatching strength on background objects (ids not in foreground_ids): 1 = like the "
+                    "foreground, 0 = bare paper; shadows stay visible in between."),
+        Param.json("foreground_ids", [], doc="Foreground object ids; []: the header's npr:foregroundIds; "
+                   "null (or no id AOV / no header list): every surface is foreground."),
+        Param.int("levels", 7, min=2, max=32, doc="Tonal art map levels (level 0 is white paper)."),
+        Param.bool("sqrt_adjust", True, doc="Lee's square-root adjustment of the decision parameter."),
+        Param.bool("quantize", False, doc="Hard level intervals (Lake); false: blend the two nearest levels."),
+        Param.float("alpha_b", 0.7, min=0.01, max=1.0, doc="Eq 16's α_b: darkening of each stroke over the current tone."),
+        Param.float("stroke_length", 40.0, min=2.0, max=2048.0, unit="texels", doc="Mean hatching stroke length."),
+        Param.float("stroke_width", 1.2, min=0.25, max=16.0, unit="texels", doc="Hatching stroke thickness."),
+        Param.int("cross_levels", 2, min=0, max=31, doc="Darkest levels with cross-hatching."),
+        Param.float("darkest", 0.15, min=0.01, max=0.99, doc="Mean tone of the darkest level."),
+        Param.int("texture_size", 256, min=16, max=2048, unit="texels", doc="Tonal art map texture size."),
+        Param.float("scale", 1.0, min=0.05, max=64.0, unit="px", pixel_sized=True, doc="Screen pixels per texel."),
+        Param.choice("direction", "curvature", list(ops.HATCH_DIRECTIONS),
+                     doc="Stroke direction: screen (fixed angle, Lake), normal / tangent (of the screen-space normal), "
+                     "curvature (where the normal changes fastest, Lee)."),
+        Param.float("angle", 45.0, min=-360.0, max=360.0, unit="deg", doc="Stroke angle offset (the angle for screen)."),
+        Param.int("directions", 3, min=1, max=8, doc="Rotated texture copies blended per pixel (Fig. 32)."),
+        Param.path("paper", "", doc="Paper height image (grey, tiled); empty: procedural, seeded."),
+        Param.float("paper_scale", 1.0, min=0.1, max=32.0, pixel_sized=True, doc="Grain size of the procedural paper."),
+        Param.float("paper_fibres", 0.5, min=0.0, max=4.0, doc="Fibre streaks of the procedural paper."),
+        Param.float("paper_bump", 6.0, min=0.0, max=100.0, doc="Strength of the paper normal map."),
+        Param.float("alpha_p", 0.35, min=0.0, max=4.0, doc="Eq 17's α_p: pencil-paper interaction."),
+        Param.float("grain", 0.12, min=0.0, max=1.0, doc="How much the paper's valleys darken it (paper blended everywhere)."),
+        Param.color("paper_color", [0.95, 0.93, 0.88], doc="Paper colour (linear)."),
+        Param.color("pencil_color", [0.1, 0.1, 0.12], doc="Graphite colour at full darkness (linear)."),
+        Param.int("seed", 0, min=0, max=2**31 - 1, doc="Seed of the strokes and the procedural paper."),
+        Param.str("channel", "", doc="Also store the pencil tone (1 = paper) in this channel (empty: don't)."),
+    ],
+    produces=lambda p: ["beauty"] + ([p["channel"]] if p["channel"] else []),
+    category="pencil",
+)
+def pencil(ctx: Context, image: Image, *, tone: str, light_direction: list[float], light_space: str, light: str,
+           shadows: bool, ambient: float, exposure: float, background_hatching: float, foreground_ids: Any,
+           levels: int, sqrt_adjust: bool, quantize: bool,
+           alpha_b: float, stroke_length: float, stroke_width: float, cross_levels: int, darkest: float,
+           texture_size: int, scale: float, direction: str, angle: float, directions: int, paper: str,
+           paper_scale: float, paper_fibres: float, paper_bump: float, alpha_p: float, grain: float,
+           paper_color: list[float], pencil_color: list[float], seed: int, channel: str) -> Image:
+    """Pencil drawing (§4.1): hatching textures chosen by tone, rotated to follow the form, on paper.
+
+    Tone (N·L or luminance, square-root adjusted) picks tonal-art-map
+    levels built with eq 16; strokes follow the chosen direction field;
+    eq 17 couples them with the paper's normal map; paper shows everywhere,
+    hatching only on surfaces.
+    """
+    h, w = image.shape
+    normals = get_normals(image) if image.has_role("normal") else None
+    if tone == "diffuse":
+        lv = resolve_light(ctx, image, light_direction, light_space, light)
+        n = normals
+        with np.errstate(invalid="ignore", over="ignore"):
+            t = np.clip(n[..., 0] * lv[0] + n[..., 1] * lv[1] + n[..., 2] * lv[2], 0.0, 1.0)
+        if shadows:
+            s = shadow_plane(image, light)
+            if s is not None:
+                t = t * np.clip(s, 0.0, 1.0)
+    else:
+        rgb = get_rgba(image)[..., :3]
+        t = 0.2126 * rgb[..., 0] + 0.7152 * rgb[..., 1] + 0.0722 * rgb[..., 2]
+    t = np.clip(np.float32(ambient) + np.float32(1 - ambient) * np.nan_to_num(t, nan=1.0) * np.float32(exposure), 0, 1)
+    try:
+        surf = surface_mask(image)
+    except ChannelError:  # no depth / alpha: hatch everywhere
+        surf = np.ones((h, w), bool)
+    if normals is not None:
+        surf = surf & (np.einsum("hwc,hwc->hw", normals, normals) > 1e-6)
+    t = np.where(surf, t, np.float32(1.0)).astype(np.float32)
+    if background_hatching < 1.0 and foreground_ids is not None and image.has_role("id"):
+        if not (isinstance(foreground_ids, list) and all(isinstance(i, (int, float)) and not isinstance(i, bool)
+                                                         for i in foreground_ids)):
+            raise ParamError(f"{ctx.node or 'Pencil'}.foreground_ids: expected a list of ids or null, "
+                             f"got {foreground_ids!r}")
+        fg = _fg_ids(image, [int(i) for i in foreground_ids])
+        if fg is not None:
+            is_fg = np.isin(np.rint(get_ids(image)), np.asarray(fg, np.float32))
+            t = np.where(is_fg, t, 1.0 - (1.0 - t) * np.float32(background_hatching)).astype(np.float32)
+    tam = ops.tonal_art_map(levels=levels, size=texture_size, seed=seed, stroke_length=min(stroke_length, texture_size),
+                            stroke_width=stroke_width, alpha_b=alpha_b, darkest=darkest,
+                            cross_levels=min(cross_levels, levels - 1))
+    phi = ops.hatch_angles(normals, (h, w), mode=direction if normals is not None else "screen", angle=angle)
+    hatch = ops.hatching(t, phi, tam, scale=scale, directions=directions, sqrt_adjust=sqrt_adjust, quantize=quantize)
+    hatch = np.where(surf, hatch, np.float32(1.0))
+    height = _paper(ctx, (h, w), paper, seed, paper_scale, paper_fibres)
+    pn = ops.pencil_paper_normals(height, strength=paper_bump)
+    c = ops.pencil_paper_interaction(hatch, phi, pn, alpha=alpha_p, graphite_only=True)
+    rgb = ops.pencil_composite(c, height, paper_color=paper_color[:3], pencil_color=pencil_color[:3], grain=grain)
+    rgba = np.empty((h, w, 4), np.float32)
+    rgba[..., :3] = rgb
+    rgba[..., 3] = 1.0
+    out = with_rgba(image, rgba)
+    return with_matte(out, channel, c) if channel else out

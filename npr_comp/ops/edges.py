@@ -1,0 +1,973 @@
+"""Image-space edge detection on G-buffers, and anti-aliased line drawing.
+
+Seed §3.1 (Fig. 10): silhouettes and creases found with image processing on
+the depth buffer (C0 discontinuities), the normal map (C1 discontinuities,
+creases) and object ids, instead of the colour buffer (which misses
+same-coloured overlaps and finds texture detail: :func:`color_edges` is here
+for comparison). :func:`silhouette_edges` is the V·N test of eq 21–22.
+
+Conventions
+-----------
+* An edge mask is ``(H, W)`` float32 in {0, 1}; a coverage is ``(H, W)``
+  float32 in [0, 1] (anti-aliased).
+* Edge pixels sit on the *near* side of a depth step (the silhouette belongs
+  to the foreground object), so a step between columns ``c`` and ``c + 1``
+  with the near surface on the left marks exactly column ``c``. Creases and
+  colour edges, which have no near side, mark the left / upper pixel of the
+  pair (colour edges: the darker one).
+* Depth criteria are relative (log or inverse depth), so they do not change
+  when depth is scaled, and background pixels (0, 1e10, +inf, NaN under the
+  ``auto`` policy, see :mod:`npr_comp.ops.depth`) are +inf: a surface next to
+  the background is always a silhouette, background next to background never.
+* Outputs never contain NaN or inf, whatever the input.
+
+Operators (:data:`EDGE_OPERATORS`), the accuracy/speed trade of the detectors:
+
+============== ==============================================================
+``neighbour``  differences to the 4-neighbours: exact one-pixel placement,
+               cheapest; a plane seen at a grazing angle (a floor towards the
+               horizon) fires once its per-pixel depth change passes the
+               threshold.
+``sobel``      3x3 Sobel gradient (normalised so a step of height h reads h),
+               then thinned to one pixel (near side for depth, non-maximum
+               suppression for normals/colour); smoother on noisy data.
+``scharr``     as Sobel with Scharr's rotation-invariant weights.
+``laplacian``  depth: second difference of *inverse* depth (depth for an
+               orthographic camera), relative to it, near side only. Planes
+               are affine in inverse depth, so floors and walls never fire
+               however grazing; a one-pixel-wide strip between two steps can
+               be missed. Normals/colour: the 4-neighbour Laplacian.
+============== ==============================================================
+
+Anti-aliasing of lines (:data:`AA_MODES`, :func:`line_coverage`):
+``none`` (binary), ``fast`` (a chamfer distance cone in 8-bit fixed point,
+widths up to 30 px, 1/16-pixel steps), ``exact`` (Euclidean distance
+transform), ``smooth`` (edge pixels traced into chains with OpenCV, the
+chains smoothed to remove the pixel staircase and drawn as round-capped
+polylines at 4x4 supersampling).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import cv2
+import numpy as np
+
+from ..errors import ParamError
+from .depth import canonical_depth
+
+__all__ = [
+    "EDGE_OPERATORS",
+    "AA_MODES",
+    "depth_edges",
+    "normal_edges",
+    "far_side",
+    "id_edges",
+    "color_edges",
+    "silhouette_edges",
+    "background_adjacent",
+    "despeckle",
+    "reduced_widths",
+    "line_coverage",
+    "draw_lines",
+    "double_contour",
+]
+
+#: Operators of :func:`depth_edges`, :func:`normal_edges` and :func:`color_edges`.
+EDGE_OPERATORS = ("neighbour", "sobel", "scharr", "laplacian")
+#: Anti-aliasing modes of :func:`line_coverage`.
+AA_MODES = ("none", "fast", "exact", "smooth")
+
+_FAST_SCALE = 16  # fixed-point steps per pixel of the 'fast' cone
+_FAST_MAX_RADIUS = 255 // _FAST_SCALE - 0.5  # (w/2 + 0.5) must fit in uint8
+
+
+# ---------------------------------------------------------------------------
+# helpers
+# ---------------------------------------------------------------------------
+def _check_2d(name: str, a: np.ndarray) -> np.ndarray:
+    a = np.asarray(a)
+    if a.ndim != 2:
+        raise ParamError(f"{name} must be (H, W), got shape {a.shape}")
+    return a
+
+
+def _check_operator(operator: str) -> str:
+    if operator not in EDGE_OPERATORS:
+        raise ParamError(f"operator must be one of {', '.join(EDGE_OPERATORS)}, got {operator!r}")
+    return operator
+
+
+def _pair_marks(axis: int, mark_a: np.ndarray, mark_b: np.ndarray, out: np.ndarray) -> None:
+    """OR pair decisions into ``out``: ``mark_a``/``mark_b`` for the first/second pixel of each pair."""
+    if axis == 1:
+        out[:, :-1] |= mark_a
+        out[:, 1:] |= mark_b
+    else:
+        out[:-1] |= mark_a
+        out[1:] |= mark_b
+
+
+_TINY = 64  # OpenCV reads arrays of <= 4 elements as scalars: use numpy below this size
+
+_CMP = {cv2.CMP_GT: np.greater, cv2.CMP_LT: np.less, cv2.CMP_NE: np.not_equal, cv2.CMP_EQ: np.equal,
+        cv2.CMP_GE: np.greater_equal}
+
+
+def _mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return cv2.multiply(a, b) if a.size > _TINY else a * b
+
+
+def _add(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return cv2.add(a, b) if a.size > _TINY else a + b
+
+
+def _sub(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    if a.size > _TINY:
+        return cv2.subtract(a, b)
+    with np.errstate(invalid="ignore"):
+        return a - b
+
+
+def _cmp(a: np.ndarray, b, op: int) -> np.ndarray:
+    """0/255 uint8 comparison (NaN compares false, except for CMP_NE)."""
+    if a.size > _TINY:
+        return cv2.compare(a, b, op)
+    with np.errstate(invalid="ignore"):
+        return _CMP[op](a, b).astype(np.uint8) * np.uint8(255)
+
+
+def _and(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return cv2.bitwise_and(a, b) if a.size > _TINY else a & b
+
+
+def _or(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return cv2.bitwise_or(a, b) if a.size > _TINY else a | b
+
+
+def _mark_u8(axis: int, first: np.ndarray | None, second: np.ndarray | None, out: np.ndarray) -> None:
+    """OR uint8 (0/255) pair masks into a uint8 ``out`` (OpenCV: several times faster than numpy here)."""
+    if axis == 1:
+        a, b = out[:, :-1], out[:, 1:]
+    else:
+        a, b = out[:-1], out[1:]
+    if first is not None:
+        a |= first
+    if second is not None:
+        b |= second
+
+
+def _u8_to_mask(e: np.ndarray) -> np.ndarray:
+    return (e > 0).astype(np.float32)
+
+
+def _pairs(a: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray]:
+    """(first, second) pixel of every horizontal (axis 1) or vertical (axis 0) pair."""
+    return (a[:, :-1], a[:, 1:]) if axis == 1 else (a[:-1], a[1:])
+
+
+def _gradient(plane: np.ndarray, operator: str) -> tuple[np.ndarray, np.ndarray]:
+    """x and y derivatives normalised so that a unit step reads 1 at the pixels beside it."""
+    if operator == "sobel":
+        gx = cv2.Sobel(plane, cv2.CV_32F, 1, 0, ksize=3, scale=0.25, borderType=cv2.BORDER_REPLICATE)
+        gy = cv2.Sobel(plane, cv2.CV_32F, 0, 1, ksize=3, scale=0.25, borderType=cv2.BORDER_REPLICATE)
+    else:  # scharr
+        gx = cv2.Scharr(plane, cv2.CV_32F, 1, 0, scale=1 / 16, borderType=cv2.BORDER_REPLICATE)
+        gy = cv2.Scharr(plane, cv2.CV_32F, 0, 1, scale=1 / 16, borderType=cv2.BORDER_REPLICATE)
+    return gx, gy
+
+
+def _laplacian(plane: np.ndarray) -> np.ndarray:
+    """4-neighbour Laplacian (sum of neighbours minus 4x the pixel), replicated border."""
+    return cv2.Laplacian(plane, cv2.CV_32F, ksize=1, borderType=cv2.BORDER_REPLICATE)
+
+
+def _thin(resp: np.ndarray, horizontal: np.ndarray) -> np.ndarray:
+    """Non-maximum suppression along x (where ``horizontal``) or y, ties kept on the left/upper pixel.
+
+    A pixel survives when its response is ``>=`` the next pixel's and ``>``
+    the previous pixel's along the axis, so a two-pixel-wide ridge of equal
+    responses (an ideal step under a 3x3 operator) keeps its first pixel.
+    ``horizontal`` is a bool mask; returns a 0/255 uint8 mask.
+    """
+    p = cv2.copyMakeBorder(resp, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=-1.0)
+    c = p[1:-1, 1:-1]
+    keep_x = _and(_cmp(c, p[1:-1, 2:], cv2.CMP_GE), _cmp(c, p[1:-1, :-2], cv2.CMP_GT))
+    keep_y = _and(_cmp(c, p[2:, 1:-1], cv2.CMP_GE), _cmp(c, p[:-2, 1:-1], cv2.CMP_GT))
+    h8 = horizontal.view(np.uint8) * np.uint8(255) if horizontal.dtype == bool else horizontal
+    return _or(_and(keep_x, h8), _and(keep_y, ~h8))
+
+
+# ---------------------------------------------------------------------------
+# detectors
+# ---------------------------------------------------------------------------
+def depth_edges(depth: np.ndarray, *, threshold: float = 0.05, operator: str = "neighbour",
+                background: str | float = "auto", far: float | None = None,
+                perspective: bool = True) -> np.ndarray:
+    """Depth (C0) discontinuities with a scale-invariant criterion (seed §3.1, Fig. 10b).
+
+    ``neighbour``: a pixel ``p`` is an edge when a 4-neighbour ``q`` is
+    farther by more than the relative ``threshold``,
+    ``log z_q - log z_p > log(1 + threshold)`` (``z_q > z_p (1 + threshold)``).
+    ``sobel`` / ``scharr``: the gradient magnitude of ``log z`` exceeds
+    ``log(1 + threshold)`` and ``p`` is nearer than the mean of its 3x3
+    neighbourhood (the near side). ``laplacian``: ``-Δw / w > t / (1 + t)``
+    with ``w = 1 / z`` (``w = z`` and ``Δz / z > t`` for orthographic
+    views), which is the same threshold for a straight step and zero on any
+    plane. Scaling depth by any factor gives the same edges.
+
+    Parameters
+    ----------
+    depth : ndarray
+        ``(H, W)`` depth along the view axis, any float dtype (float16 is
+        promoted).
+    threshold : float
+        Relative depth jump (0.05 = 5 %), > 0.
+    operator : str
+        One of :data:`EDGE_OPERATORS`.
+    background, far : optional
+        Background policy, as in :func:`~npr_comp.ops.depth.canonical_depth`.
+    perspective : bool
+        Perspective camera (the ``laplacian`` operator uses inverse depth);
+        False for orthographic views (depth itself is affine on planes).
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` float32 mask, 1 on the near side of each step, else 0.
+
+    Examples
+    --------
+    >>> z = np.ones((3, 6), np.float32); z[:, 3:] = 2.0
+    >>> depth_edges(z)[0].tolist()
+    [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+    >>> depth_edges(z * 1000, operator="laplacian")[0].tolist()
+    [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+    """
+    depth = _check_2d("depth", depth)
+    if not (threshold > 0 and math.isfinite(threshold)):
+        raise ParamError(f"threshold must be > 0, got {threshold}")
+    _check_operator(operator)
+    z = canonical_depth(depth, background=background, far=far)
+    fg = np.isfinite(z)
+    edge = np.zeros(z.shape, bool)
+    if not fg.any():
+        return edge.astype(np.float32)
+    lim = np.float32(math.log1p(threshold))
+    if operator == "neighbour":
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lz = cv2.log(z) if z.size > _TINY else np.log(z)  # +inf on background
+        e8 = np.zeros(z.shape, np.uint8)
+        for axis in (1, 0):
+            a, b = _pairs(lz, axis)
+            if a.size == 0:
+                continue
+            d = _sub(b, a)  # > 0: the second pixel is farther; NaN between two background pixels
+            _mark_u8(axis, _cmp(d, float(lim), cv2.CMP_GT), _cmp(d, -float(lim), cv2.CMP_LT), e8)
+        return _u8_to_mask(e8)
+    zf = z[fg]
+    if operator == "laplacian":
+        if perspective:
+            w = np.zeros_like(z)  # background: inverse depth 0
+            np.divide(1.0, z, out=w, where=fg)
+            w /= np.float32(1.0 / zf.min())  # scale to <= 1 (scale invariance)
+            lap = _laplacian(w)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                r = -lap / w
+            edge = fg & (r > np.float32(threshold / (1.0 + threshold)))
+        else:
+            zmax = float(zf.max())
+            zs = np.where(fg, z, np.float32(zmax * 1e3 * (1.0 + threshold))) / np.float32(zmax)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                r = _laplacian(zs) / zs
+            edge = fg & (r > np.float32(threshold))
+        return edge.astype(np.float32)
+    # sobel / scharr on log depth, background a large finite value beyond the farthest surface
+    with np.errstate(divide="ignore"):
+        lz = np.log(z)
+    lo, hi = float(np.log(zf.min())), float(np.log(zf.max()))
+    big = max(10.0, 4.0 * float(lim))
+    lz = np.where(fg, lz - np.float32(lo), np.float32(hi - lo + big)).astype(np.float32)
+    gx, gy = _gradient(lz, operator)
+    mag = cv2.magnitude(gx, gy)
+    mean = cv2.blur(lz, (3, 3), borderType=cv2.BORDER_REPLICATE)
+    edge = fg & (mag > lim) & (lz < mean)
+    return edge.astype(np.float32)
+
+
+def _normal_planes(normals) -> list[np.ndarray]:
+    """Three ``(H, W)`` float32 planes from an ``(H, W, 3)`` array or a sequence of 3 planes (no copy if possible)."""
+    if isinstance(normals, (list, tuple)):
+        if len(normals) != 3:
+            raise ParamError(f"normals must be (H, W, 3) or 3 planes, got {len(normals)} planes")
+        planes = [np.asarray(p, dtype=np.float32) for p in normals]
+        if any(p.ndim != 2 or p.shape != planes[0].shape for p in planes):
+            raise ParamError(f"normal planes must be (H, W) of one shape, got {[p.shape for p in planes]}")
+        return planes
+    n = np.asarray(normals)
+    if n.ndim != 3 or n.shape[2] != 3:
+        raise ParamError(f"normals must be (H, W, 3), got shape {n.shape}")
+    if n.dtype != np.float32:
+        n = n.astype(np.float32)
+    return list(cv2.split(n)) if n.flags.c_contiguous else [np.ascontiguousarray(n[..., k]) for k in range(3)]
+
+
+def _unit_normals(normals) -> tuple[list[np.ndarray], np.ndarray | None]:
+    """Unit normal planes and the valid mask (finite, non-zero length; None: all valid); invalid normals become 0.
+
+    Normals that are unit length already (renderers' usually are) are not
+    renormalised, which saves most of the work.
+    """
+    planes = _normal_planes(normals)
+    l2 = _add(_add(_mul(planes[0], planes[0]), _mul(planes[1], planes[1])), _mul(planes[2], planes[2]))
+    v8 = _cmp(l2, 1e-12, cv2.CMP_GT)  # NaN: not valid
+    if not v8.any():
+        return [np.zeros_like(p) for p in planes], np.zeros(l2.shape, bool)
+    lo, hi = cv2.minMaxLoc(l2, mask=v8)[:2] if l2.size > _TINY else (float(l2[v8 > 0].min()), float(l2[v8 > 0].max()))
+    total = cv2.sumElems(l2)[0] if l2.size > _TINY else float(l2.sum())
+    finite = math.isfinite(total)
+    valid = v8 > 0
+    if lo > 0.998 and hi < 1.002:  # unit length already (renderers' normals usually are)
+        if finite:
+            return planes, (None if valid.all() else valid)
+        return [np.where(valid, p, np.float32(0.0)) for p in planes], valid
+    with np.errstate(invalid="ignore", over="ignore"):
+        valid &= l2 < np.float32(1e30)
+        inv = np.zeros_like(l2)
+        np.divide(1.0, np.sqrt(np.where(valid, l2, np.float32(1.0))), out=inv, where=valid)
+        return [np.where(valid, p * inv, np.float32(0.0)) for p in planes], valid
+
+
+def far_side(depth: np.ndarray, *, threshold: float = 0.05, background: str | float = "auto") -> np.ndarray:
+    """Pixels on the *far* side of a depth step: a 4-neighbour is nearer by more than ``threshold`` (relative).
+
+    Background pixels next to a surface are on the far side. Used to keep
+    crease detectors off the far side of silhouettes, where the normal jumps
+    from one object to the one behind it.
+
+    Examples
+    --------
+    >>> z = np.ones((1, 4), np.float32); z[0, 2:] = 3.0
+    >>> far_side(z).tolist()
+    [[False, False, True, False]]
+    """
+    z = canonical_depth(_check_2d("depth", depth), background=background)
+    lim = float(math.log1p(threshold))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lz = cv2.log(z) if z.size > _TINY else np.log(z)
+    e8 = np.zeros(z.shape, np.uint8)
+    for axis in (1, 0):
+        a, b = _pairs(lz, axis)
+        if a.size == 0:
+            continue
+        d = _sub(b, a)
+        _mark_u8(axis, _cmp(d, -lim, cv2.CMP_LT), _cmp(d, lim, cv2.CMP_GT), e8)
+    return e8 > 0
+
+
+def normal_edges(normals: np.ndarray, *, threshold: float = 40.0, operator: str = "neighbour",
+                 depth: np.ndarray | None = None, depth_threshold: float = 0.05) -> np.ndarray:
+    """Normal (C1) discontinuities: creases sharper than ``threshold`` degrees (seed §3.1, Fig. 10d).
+
+    ``neighbour``: a pixel is an edge when the angle between its normal and
+    its right or lower neighbour's exceeds ``threshold`` (the left/upper
+    pixel of the pair is marked). Filter operators: the per-component
+    response (a step from ``n1`` to ``n2`` reads ``|n2 - n1| = 2 sin(θ/2)``)
+    is compared with ``2 sin(threshold / 2)`` and thinned by non-maximum
+    suppression; within one pixel of invalid normals the neighbour rule is
+    used. Invalid normals (zero length, NaN) take part in no edge. The angle
+    does not depend on the space the normals are in.
+
+    Parameters
+    ----------
+    normals : ndarray or sequence of 3 ndarray
+        ``(H, W, 3)`` normals (need not be unit length), or their three
+        ``(H, W)`` planes (avoids a copy).
+    threshold : float
+        Crease angle in degrees, in (0, 180).
+    operator : str
+        One of :data:`EDGE_OPERATORS`.
+    depth : ndarray, optional
+        ``(H, W)`` depth (background policy ``auto``).
+    depth_threshold : float
+        Relative jump of a depth step, for ``depth``.
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` float32 mask.
+
+    Examples
+    --------
+    >>> n = np.zeros((2, 4, 3), np.float32); n[:, :2, 2] = 1; n[:, 2:, 0] = 1
+    >>> normal_edges(n, threshold=30)[0].tolist()
+    [0.0, 1.0, 0.0, 0.0]
+    >>> normal_edges(n, threshold=30, operator="sobel")[0].tolist()
+    [0.0, 1.0, 0.0, 0.0]
+    """
+    e = _normal_edges(normals, threshold, operator)
+    if depth is not None:
+        e[far_side(depth, threshold=depth_threshold)] = 0.0
+    return e
+
+
+def _normal_edges(normals, threshold: float, operator: str) -> np.ndarray:
+    if not 0 < threshold < 180:
+        raise ParamError(f"threshold must be in (0, 180) degrees, got {threshold}")
+    _check_operator(operator)
+    u, valid = _unit_normals(normals)
+    cos_t = float(math.cos(math.radians(threshold)))
+    e8 = np.zeros(u[0].shape, np.uint8)
+    v8 = None if valid is None else valid.view(np.uint8) * np.uint8(255)
+    for axis in (1, 0):
+        a = [_pairs(c, axis) for c in u]
+        if a[0][0].size == 0:
+            continue
+        d = _add(_add(_mul(a[0][0], a[0][1]), _mul(a[1][0], a[1][1])), _mul(a[2][0], a[2][1]))
+        hit = _cmp(d, cos_t, cv2.CMP_LT)
+        if v8 is not None:
+            va, vb = _pairs(v8, axis)
+            hit = _and(_and(hit, va), vb)
+        _mark_u8(axis, hit, None, e8)
+    edge = e8 > 0
+    if valid is None:
+        valid = np.ones(edge.shape, bool)
+    if operator == "neighbour" or min(valid.shape) < 3:
+        return edge.astype(np.float32)
+    chord2 = float(2.0 * math.sin(math.radians(threshold) / 2.0)) ** 2
+
+    def sumsq(planes: list[np.ndarray]) -> np.ndarray:
+        return _add(_add(_mul(planes[0], planes[0]), _mul(planes[1], planes[1])), _mul(planes[2], planes[2]))
+
+    if operator == "laplacian":
+        resp2 = sumsq([_laplacian(c) for c in u])
+        ex = sumsq([cv2.Sobel(c, cv2.CV_32F, 1, 0, ksize=1, borderType=cv2.BORDER_REPLICATE) for c in u])
+        ey = sumsq([cv2.Sobel(c, cv2.CV_32F, 0, 1, ksize=1, borderType=cv2.BORDER_REPLICATE) for c in u])
+    else:
+        g = [_gradient(c, operator) for c in u]
+        ex = sumsq([x for x, _ in g])
+        ey = sumsq([y for _, y in g])
+        resp2 = _add(ex, ey)
+    inner = cv2.erode(valid.view(np.uint8), np.ones((3, 3), np.uint8), borderType=cv2.BORDER_REPLICATE)
+    inner8 = inner * np.uint8(255)
+    filt = _and(_and(inner8, _cmp(resp2, chord2, cv2.CMP_GT)), _thin(resp2, _cmp(ex, ey, cv2.CMP_GE)))
+    e8 = _or(filt, _and(edge.view(np.uint8) * np.uint8(255), ~inner8))
+    return _u8_to_mask(e8)
+
+
+def id_edges(ids: np.ndarray, *, depth: np.ndarray | None = None, background: str | float = "auto") -> np.ndarray:
+    """Object-id boundaries (material/object edges, seed §3.1 Fig. 9).
+
+    A pixel is an edge when a 4-neighbour has another id and lies behind it:
+    farther in ``depth`` when depth is given (background depth is +inf;
+    equal depths fall back to the id order), else when the pixel's id is the
+    larger (so an object, id > 0, always carries its boundary with the
+    background, id 0). Each boundary is exactly one pixel wide.
+
+    Parameters
+    ----------
+    ids : ndarray
+        ``(H, W)`` ids (float planes holding integers are rounded; NaN is 0).
+    depth : ndarray, optional
+        ``(H, W)`` depth to put the line on the nearer object.
+    background : str or float
+        Background policy of ``depth`` (see :mod:`npr_comp.ops.depth`).
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` float32 mask.
+
+    Examples
+    --------
+    >>> i = np.zeros((1, 5), np.float32); i[0, 2:] = 3
+    >>> id_edges(i).tolist()
+    [[0.0, 0.0, 1.0, 0.0, 0.0]]
+    """
+    ids = _check_2d("ids", ids)
+    a = np.asarray(ids, np.float32)
+    a = np.rint(np.where(np.isfinite(a), a, np.float32(0.0)))
+    z = None
+    if depth is not None:
+        depth = _check_2d("depth", depth)
+        if depth.shape != a.shape:
+            raise ParamError(f"depth has shape {depth.shape}, ids {a.shape}")
+        z = canonical_depth(depth, background=background)
+    e8 = np.zeros(a.shape, np.uint8)
+    for axis in (1, 0):
+        ia, ib = _pairs(a, axis)
+        if ia.size == 0:
+            continue
+        diff = _cmp(ia, ib, cv2.CMP_NE)
+        a_big = _cmp(ia, ib, cv2.CMP_GT)
+        b_big = _cmp(ib, ia, cv2.CMP_GT)
+        if z is None:
+            first, second = _and(diff, a_big), _and(diff, b_big)
+        else:
+            za, zb = _pairs(z, axis)
+            same = _cmp(za, zb, cv2.CMP_EQ)
+            first = _and(_or(_cmp(zb, za, cv2.CMP_GT), _and(same, a_big)), diff)
+            second = _and(_or(_cmp(za, zb, cv2.CMP_GT), _and(same, b_big)), diff)
+        _mark_u8(axis, first, second, e8)
+    return _u8_to_mask(e8)
+
+
+def color_edges(rgb: np.ndarray, *, threshold: float = 0.1, operator: str = "neighbour") -> np.ndarray:
+    """Colour-buffer edges, for comparison with the G-buffer detectors (seed §3.1).
+
+    The seed explains why they are worse: two overlapping objects of the same
+    colour give no edge, and texture detail gives edges that mean nothing.
+    ``neighbour``: the largest per-channel difference to the right/lower
+    neighbour exceeds ``threshold``; the darker pixel of the pair (by
+    luminance; ties: the left/upper one) is marked. Filter operators: the
+    largest per-channel gradient/Laplacian magnitude, thinned.
+
+    Parameters
+    ----------
+    rgb : ndarray
+        ``(H, W)`` or ``(H, W, C)`` linear colour (the first 3 channels are used).
+    threshold : float
+        Difference in linear units (0.1 = a tenth of white), > 0.
+    operator : str
+        One of :data:`EDGE_OPERATORS`.
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` float32 mask; NaN/inf pixels take part in no edge.
+
+    Examples
+    --------
+    >>> c = np.zeros((1, 4, 3), np.float32); c[:, 2:] = 1.0
+    >>> color_edges(c).tolist()
+    [[0.0, 1.0, 0.0, 0.0]]
+    """
+    c = np.asarray(rgb)
+    if c.ndim == 2:
+        c = c[..., None]
+    if c.ndim != 3 or c.shape[2] < 1:
+        raise ParamError(f"rgb must be (H, W) or (H, W, C), got shape {np.shape(rgb)}")
+    if not threshold > 0:
+        raise ParamError(f"threshold must be > 0, got {threshold}")
+    _check_operator(operator)
+    planes = [np.ascontiguousarray(c[..., k], dtype=np.float32) for k in range(min(3, c.shape[2]))]
+    ok = np.logical_and.reduce([np.isfinite(p) for p in planes])
+    planes = [np.where(ok, p, 0).astype(np.float32) for p in planes]
+    lum = planes[0] if len(planes) < 3 else 0.2126 * planes[0] + 0.7152 * planes[1] + 0.0722 * planes[2]
+    thr = np.float32(threshold)
+    if operator == "neighbour" or min(lum.shape) < 3:
+        edge = np.zeros(lum.shape, bool)
+        for axis in (1, 0):
+            diff = np.maximum.reduce([np.abs(np.subtract(*_pairs(p, axis)[::-1])) for p in planes])
+            oa, ob = _pairs(ok, axis)
+            la, lb = _pairs(lum, axis)
+            hit = oa & ob & (diff > thr)
+            _pair_marks(axis, hit & (la <= lb), hit & (lb < la), edge)
+        return edge.astype(np.float32)
+    if operator == "laplacian":
+        resp = np.maximum.reduce([np.abs(_laplacian(p)) for p in planes])
+        gx = sum(np.abs(cv2.Sobel(p, cv2.CV_32F, 1, 0, ksize=1, borderType=cv2.BORDER_REPLICATE)) for p in planes)
+        gy = sum(np.abs(cv2.Sobel(p, cv2.CV_32F, 0, 1, ksize=1, borderType=cv2.BORDER_REPLICATE)) for p in planes)
+    else:
+        g = [_gradient(p, operator) for p in planes]
+        resp = np.maximum.reduce([cv2.magnitude(x, y) for x, y in g])
+        gx = sum(np.abs(x) for x, _ in g)
+        gy = sum(np.abs(y) for _, y in g)
+    edge = ok & (resp > thr) & _thin(resp, gx >= gy)
+    return edge.astype(np.float32)
+
+
+def silhouette_edges(normals: np.ndarray, view: np.ndarray | Sequence[float] = (0.0, 0.0, 1.0), *,
+                     threshold: float = 0.2, softness: float = 0.0) -> np.ndarray:
+    """V·N silhouettes (seed §4.2, eq 21–22): ``0 <= V·N <= threshold`` marks a silhouette band.
+
+    ``V`` is the unit vector from the surface towards the eye (per pixel for
+    perspective views: :func:`npr_comp.camera.view_vectors`), ``N`` the
+    normal in the same (camera) space. The band's width in pixels grows where
+    the surface curves away slowly, as with the seed's 1D-texture lookup;
+    slightly back-facing interpolated normals (``V·N < 0``) count too.
+
+    Parameters
+    ----------
+    normals : ndarray or sequence of 3 ndarray
+        ``(H, W, 3)`` camera-space normals (+z towards the viewer), or 3 planes.
+    view : ndarray or sequence of 3 float
+        ``(H, W, 3)`` view vectors, or one vector for an orthographic view.
+    threshold : float
+        Upper bound of ``V·N`` on the band, in (0, 1].
+    softness : float
+        0: a binary mask; > 0: coverage falling linearly from 1 at
+        ``threshold (1 - softness)`` to 0 at ``threshold`` (anti-aliased band).
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` float32 in [0, 1]; invalid normals give 0.
+
+    Examples
+    --------
+    >>> n = np.zeros((1, 3, 3), np.float32); n[0, :, 2] = (1.0, 0.1, 0.0); n[0, :, 0] = (0.0, 0.99, 1.0)
+    >>> silhouette_edges(n, threshold=0.2).tolist()
+    [[0.0, 1.0, 1.0]]
+    """
+    if not 0 < threshold <= 1:
+        raise ParamError(f"threshold must be in (0, 1], got {threshold}")
+    if not 0 <= softness <= 1:
+        raise ParamError(f"softness must be in [0, 1], got {softness}")
+    u, valid = _unit_normals(normals)
+    v = np.asarray(view, np.float32)
+    if v.shape == (3,):
+        vn = u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+    elif v.shape == valid.shape + (3,):
+        vn = u[0] * v[..., 0] + u[1] * v[..., 1] + u[2] * v[..., 2]
+    else:
+        raise ParamError(f"view must be 3 numbers or (H, W, 3) like the normals, got shape {v.shape}")
+    vn = np.nan_to_num(vn, nan=1.0, posinf=1.0, neginf=1.0)
+    if softness == 0:
+        out = valid & (vn <= np.float32(threshold))
+        return out.astype(np.float32)
+    lo = threshold * (1.0 - softness)
+    cov = np.clip((np.float32(threshold) - vn) / np.float32(threshold - lo), 0.0, 1.0)
+    return (cov * valid).astype(np.float32)
+
+
+def background_adjacent(depth: np.ndarray) -> np.ndarray:
+    """Surface pixels with a background 4-neighbour (the outer silhouette of every object).
+
+    Parameters
+    ----------
+    depth : ndarray
+        ``(H, W)`` depth, background policy ``auto``.
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` bool.
+
+    Examples
+    --------
+    >>> z = np.zeros((1, 4), np.float32); z[0, 1:3] = 2.0
+    >>> background_adjacent(z).tolist()
+    [[False, True, True, False]]
+    """
+    fg = np.isfinite(canonical_depth(_check_2d("depth", depth))).astype(np.uint8)
+    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+    inner = cv2.erode(fg, cross, borderType=cv2.BORDER_CONSTANT, borderValue=1)
+    return (fg > 0) & (inner == 0)
+
+
+def despeckle(edges: np.ndarray, *, min_pixels: int = 6) -> np.ndarray:
+    """Drop edge components (8-connected) of fewer than ``min_pixels`` pixels: specks from noisy AOVs.
+
+    A single-pixel spike in a depth buffer (a renderer's stray sample) makes
+    a ring of 4 edge pixels; real silhouettes are long connected chains.
+
+    Parameters
+    ----------
+    edges : ndarray
+        ``(H, W)`` mask (>= 0.5 is an edge).
+    min_pixels : int
+        Smallest component kept, >= 0 (0 or 1 keeps everything).
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` bool.
+
+    Examples
+    --------
+    >>> e = np.zeros((5, 9), np.float32); e[2, 0:6] = 1; e[0, 8] = 1
+    >>> despeckle(e, min_pixels=3).astype(int)[[0, 2]].tolist()
+    [[0, 0, 0, 0, 0, 0, 0, 0, 0], [1, 1, 1, 1, 1, 1, 0, 0, 0]]
+    """
+    on = np.nan_to_num(np.asarray(_check_2d("edges", edges), np.float32), nan=0.0) >= 0.5
+    if min_pixels < 0:
+        raise ParamError(f"min_pixels must be >= 0, got {min_pixels}")
+    if min_pixels <= 1 or not on.any():
+        return on
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(on.view(np.uint8), connectivity=8)
+    keep = stats[:, cv2.CC_STAT_AREA] >= min_pixels
+    keep[0] = False
+    return keep[lab]
+
+
+# ---------------------------------------------------------------------------
+# line drawing
+# ---------------------------------------------------------------------------
+def reduced_widths(depth: np.ndarray, width: float, *, start: float, end: float,
+                   minimum: float = 1.0) -> np.ndarray:
+    """Per-pixel line widths reduced with distance (as Pencil+ "reduction").
+
+    ``w(z) = width * (1 - (1 - minimum) s)`` with ``s = smoothstep(start, end, z)``:
+    full width up to ``start``, ``minimum * width`` from ``end`` on
+    (background pixels, +inf, get the minimum).
+
+    Parameters
+    ----------
+    depth : ndarray
+        ``(H, W)`` depth (world units; background policy ``auto``).
+    width : float
+        Width in pixels at ``start`` and nearer.
+    start, end : float
+        Depths (world units) where the reduction starts and ends; ``end > start``.
+    minimum : float
+        Fraction of the width kept at ``end`` and beyond, in [0, 1].
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` float32 widths in pixels.
+
+    Examples
+    --------
+    >>> reduced_widths(np.array([[1.0, 5.5, 10.0, 20.0]]), 4.0, start=1.0, end=10.0, minimum=0.25).tolist()
+    [[4.0, 2.5, 1.0, 1.0]]
+    """
+    z = canonical_depth(_check_2d("depth", depth))
+    if not (math.isfinite(start) and math.isfinite(end) and end > start):
+        raise ParamError(f"reduction needs finite start < end, got start={start}, end={end}")
+    if not 0 <= minimum <= 1:
+        raise ParamError(f"minimum must be in [0, 1], got {minimum}")
+    if not width >= 0:
+        raise ParamError(f"width must be >= 0 pixels, got {width}")
+    with np.errstate(invalid="ignore"):
+        s = np.clip((z - np.float32(start)) / np.float32(end - start), 0.0, 1.0)
+    s = np.nan_to_num(s, nan=1.0)
+    s = s * s * (3 - 2 * s)
+    return (np.float32(width) * (1 - np.float32(1 - minimum) * s)).astype(np.float32)
+
+
+def _edge_widths(on: np.ndarray, width: float | np.ndarray) -> tuple[np.ndarray | None, float]:
+    """(per-edge-pixel widths or None for a constant, the largest width)."""
+    if np.ndim(width) == 0:
+        w = float(width)
+        if not (w >= 0 and math.isfinite(w)):
+            raise ParamError(f"width must be >= 0 pixels, got {width}")
+        return None, w
+    wm = np.asarray(width, np.float32)
+    if wm.shape != on.shape:
+        raise ParamError(f"width map has shape {wm.shape}, edges {on.shape}")
+    we = np.nan_to_num(wm[on], nan=0.0, posinf=0.0, neginf=0.0)
+    if (we < 0).any():
+        raise ParamError(f"widths must be >= 0 pixels, got a minimum of {float(we.min())}")
+    return we, float(we.max()) if we.size else 0.0
+
+
+def _cov_fast(on: np.ndarray, we: np.ndarray | None, w: float, binary: bool) -> np.ndarray:
+    """Chamfer (1, √2) distance cone in uint8 fixed point: value = (w/2 + 0.5 - d) * 16."""
+    start = np.zeros(on.shape, np.uint8)
+    if we is None:
+        start[on] = min(255, round((w / 2 + 0.5) * _FAST_SCALE))
+    else:
+        start[on] = np.clip(np.rint((we / 2 + 0.5) * _FAST_SCALE), 0, 255).astype(np.uint8)
+    iters = max(0, math.ceil(w / 2 + 0.5) - 1) if w > 0 else 0
+    f = start
+    k13, k31 = np.ones((1, 3), np.uint8), np.ones((3, 1), np.uint8)
+    diag = round(math.sqrt(2) * _FAST_SCALE)
+    for _ in range(iters):
+        a = cv2.subtract(cv2.max(cv2.dilate(f, k13), cv2.dilate(f, k31)), _FAST_SCALE)
+        s = cv2.subtract(f, diag)
+        o = cv2.max(f, a)
+        h, wd = o.shape
+        if h > 1 and wd > 1:
+            for (r0, c0), (r1, c1) in ((((1, 1), (0, 0))), (((1, 0), (0, 1))), (((0, 1), (1, 0))), (((0, 0), (1, 1)))):
+                dst = o[r0:h - 1 + r0, c0:wd - 1 + c0]
+                cv2.max(dst, s[r1:h - 1 + r1, c1:wd - 1 + c1], dst=dst)
+        f = o
+    if binary:
+        return (f >= _FAST_SCALE // 2).astype(np.float32) * (f > 0)
+    return np.minimum(f, _FAST_SCALE).astype(np.float32) * np.float32(1.0 / _FAST_SCALE)
+
+
+def _cov_exact(on: np.ndarray, we: np.ndarray | None, w: float) -> np.ndarray:
+    src = np.where(on, 0, 255).astype(np.uint8)
+    if we is None:
+        d = cv2.distanceTransform(src, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        return np.clip(np.float32(w / 2.0 + 0.5) - d, 0.0, 1.0).astype(np.float32)
+    d, lab = cv2.distanceTransformWithLabels(src, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_PIXEL)
+    half = np.concatenate([[0.0], we / 2.0 + 0.5]).astype(np.float32)  # labels are 1.. in raster order
+    return np.clip(half[lab] - d, 0.0, 1.0).astype(np.float32)
+
+
+def _cov_smooth(on: np.ndarray, wmap: np.ndarray | None, w: float, sigma: float) -> np.ndarray:
+    from .strokes import smooth_chain, trace_line_chains
+
+    ss = 4
+    h, wd = on.shape
+    canvas = np.zeros((h * ss, wd * ss), np.uint8)
+    shift = 2
+    fx = ss * (1 << shift)
+    chains = trace_line_chains(on, min_points=1)
+    buckets: dict[int, list[np.ndarray]] = {}
+    for ch in chains:
+        pts = smooth_chain(ch.points, sigma=sigma, closed=ch.closed) if len(ch.points) > 2 else ch.points
+        if wmap is None:
+            thick = np.full(len(pts), max(1, round(w * ss)))
+        else:
+            pix = np.rint(ch.points).astype(np.int64)
+            thick = np.rint(np.nan_to_num(wmap[pix[:, 1], pix[:, 0]]) * ss).astype(int)
+        q = np.rint((pts + 0.5) * fx - (1 << shift) * 0.5).astype(np.int32)
+        if len(q) == 1:
+            r = int(thick[0]) * (1 << shift) // 2
+            if r > 0:
+                cv2.circle(canvas, (int(q[0, 0]), int(q[0, 1])), r, 255, -1, cv2.LINE_8, shift)
+            continue
+        seg = np.stack([q[:-1], q[1:]], axis=1)
+        tseg = thick[:-1]
+        if ch.closed and len(q) > 2:
+            seg = np.concatenate([seg, np.stack([q[-1:], q[:1]], axis=1)])
+            tseg = np.concatenate([tseg, thick[-1:]])
+        for t in np.unique(tseg[tseg > 0]):
+            buckets.setdefault(int(t), []).extend(list(seg[tseg == t].reshape(-1, 2, 1, 2)))
+    for t, segs in buckets.items():
+        # many short polylines in one call; thick lines get round caps
+        cv2.polylines(canvas, segs, False, 255, int(t), cv2.LINE_8, shift)
+    cov = cv2.resize(canvas, (wd, h), interpolation=cv2.INTER_AREA)
+    return cov.astype(np.float32) * np.float32(1.0 / 255.0)
+
+
+def line_coverage(edges: np.ndarray, *, width: float | np.ndarray = 1.0, aa: str = "fast",
+                  smoothing: float = 1.0) -> np.ndarray:
+    """Anti-aliased coverage of lines of ``width`` pixels drawn along edge pixels.
+
+    ``none``/``fast``/``exact``: ``coverage = clip(w/2 + 0.5 - d, 0, 1)``
+    where ``d`` is the distance from the pixel centre to the nearest edge
+    pixel centre and ``w`` that edge pixel's width: a one-pixel linear ramp
+    (``none`` thresholds it at 0.5). ``fast`` measures ``d`` with a chamfer
+    (1, √2) cone in 8-bit fixed point (1/16 px; widths above 30 px use
+    ``exact``), ``exact`` with OpenCV's exact Euclidean distance transform
+    (5x5 chamfer when the widths vary). Width 1 keeps the edge pixels.
+    ``smooth`` traces the edge pixels into chains, smooths each chain with a
+    Gaussian of ``smoothing`` pixels (removing the staircase of rasterised
+    edges) and draws round-capped polylines of the width at 4x4
+    supersampling.
+
+    Parameters
+    ----------
+    edges : ndarray
+        ``(H, W)`` mask; values >= 0.5 are edge pixels (NaN is not).
+    width : float or ndarray
+        Line width in pixels (>= 0), or an ``(H, W)`` map of widths read at
+        the edge pixels (see :func:`reduced_widths`).
+    aa : str
+        One of :data:`AA_MODES`.
+    smoothing : float
+        Gaussian sigma along the chains, pixels (``smooth`` only).
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` float32 coverage in [0, 1].
+
+    Examples
+    --------
+    >>> e = np.zeros((1, 7), np.float32); e[0, 3] = 1
+    >>> line_coverage(e, width=2).round(2).tolist()
+    [[0.0, 0.0, 0.5, 1.0, 0.5, 0.0, 0.0]]
+    """
+    edges = _check_2d("edges", edges)
+    if aa not in AA_MODES:
+        raise ParamError(f"aa must be one of {', '.join(AA_MODES)}, got {aa!r}")
+    if not smoothing >= 0:
+        raise ParamError(f"smoothing must be >= 0 pixels, got {smoothing}")
+    if edges.size <= _TINY:  # OpenCV reads tiny arrays as scalars: work on a padded copy
+        pad = 8
+        big = np.pad(np.asarray(edges, np.float32), pad)
+        wbig = width if np.ndim(width) == 0 else np.pad(np.asarray(width, np.float32), pad)
+        return line_coverage(big, width=wbig, aa=aa, smoothing=smoothing)[pad:-pad, pad:-pad].copy()
+    on = np.nan_to_num(np.asarray(edges, np.float32), nan=0.0) >= 0.5
+    we, wmax = _edge_widths(on, width)
+    if wmax == 0 or not on.any():
+        return np.zeros(edges.shape, np.float32)
+    if aa in ("none", "fast") and wmax / 2 + 0.5 <= _FAST_MAX_RADIUS:
+        return _cov_fast(on, we, wmax, binary=aa == "none")
+    if aa == "smooth":
+        return _cov_smooth(on, None if we is None else np.asarray(width, np.float32), wmax, smoothing)
+    cov = _cov_exact(on, we, wmax)
+    return (cov >= 0.5).astype(np.float32) if aa == "none" else cov
+
+
+def draw_lines(rgba: np.ndarray, coverage: np.ndarray, *, color=(0.0, 0.0, 0.0, 1.0)) -> np.ndarray:
+    """Composite a line colour over an image with per-pixel coverage.
+
+    ``out.rgb = rgb (1 - c a_l) + color.rgb c a_l`` and
+    ``out.a = a + c a_l (1 - a)``, with ``c`` the coverage and ``a_l`` the
+    line colour's alpha (the *over* operation of a line layer).
+
+    Parameters
+    ----------
+    rgba : ndarray
+        ``(H, W, 4)`` float32 image.
+    coverage : ndarray
+        ``(H, W)`` coverage in [0, 1].
+    color : sequence of 4 float
+        Line colour, linear RGBA.
+
+    Returns
+    -------
+    ndarray
+        ``(H, W, 4)`` float32.
+
+    Examples
+    --------
+    >>> draw_lines(np.ones((1, 1, 4), np.float32), np.full((1, 1), 0.5), color=(0, 0, 0, 1)).tolist()
+    [[[0.5, 0.5, 0.5, 1.0]]]
+    """
+    rgba = np.asarray(rgba, np.float32)
+    if rgba.ndim != 3 or rgba.shape[2] != 4:
+        raise ParamError(f"rgba must be (H, W, 4), got shape {rgba.shape}")
+    col = np.asarray(color, np.float32).reshape(-1)
+    if col.shape != (4,):
+        raise ParamError(f"color must be 4 numbers (RGBA), got {list(col)}")
+    cov = np.asarray(coverage, np.float32)
+    if cov.shape != rgba.shape[:2]:
+        raise ParamError(f"coverage has shape {cov.shape}, image {rgba.shape[:2]}")
+    out = rgba.copy()
+    rows, cols = np.nonzero(cov > 0)
+    if rows.size:
+        c = (np.clip(cov[rows, cols], 0.0, 1.0) * col[3])[:, None]
+        px = out[rows, cols]
+        px -= px * c
+        px[:, :3] += col[:3] * c
+        px[:, 3:] += c
+        out[rows, cols] = px
+    return out
+
+
+def double_contour(edges: np.ndarray, *, white_width: float = 4.0, black_width: float = 1.0,
+                   aa: str = "fast") -> tuple[np.ndarray, np.ndarray]:
+    """Coverages of Spindler's double contour lines (seed §4.2.1, Sin City, Fig. 44).
+
+    A thick white line of ``white_width`` pixels surrounded on both sides by
+    thin black outlines of ``black_width`` pixels: the black line is drawn
+    ``white_width + 2 black_width`` wide, the white one over it.
+
+    Parameters
+    ----------
+    edges : ndarray
+        ``(H, W)`` edge mask (the silhouettes of the foreground objects).
+    white_width, black_width : float
+        Widths in pixels, >= 0.
+    aa : str
+        Anti-aliasing mode (see :func:`line_coverage`).
+
+    Returns
+    -------
+    total, white : ndarray
+        ``(H, W)`` float32 coverages of the whole line (black outlines and
+        white core) and of the white core.
+
+    Examples
+    --------
+    >>> e = np.zeros((1, 11), np.float32); e[0, 5] = 1
+    >>> total, white = double_contour(e, white_width=3, black_width=1)
+    >>> total.tolist()[0][3:8], white.tolist()[0][3:8]
+    ([1.0, 1.0, 1.0, 1.0, 1.0], [0.0, 1.0, 1.0, 1.0, 0.0])
+    """
+    if not (white_width >= 0 and black_width >= 0):
+        raise ParamError(f"widths must be >= 0 pixels, got white {white_width}, black {black_width}")
+    total = line_coverage(edges, width=white_width + 2 * black_width, aa=aa)
+    white = line_coverage(edges, width=white_width, aa=aa)
+    return total, white

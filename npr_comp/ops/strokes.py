@@ -1,0 +1,700 @@
+"""Strokes along image-space contours: tracing, curvature-dependent stroke choice, contour shaking.
+
+* **Tracing**: edge masks are traced into pixel chains with OpenCV's contour
+  following (:func:`cv2.findContours`, Suzuki–Abe border following). A
+  one-pixel-wide line is walked there and back by the border follower; every
+  pixel is kept at its first visit only, so each line becomes one open chain
+  and each ring one closed chain (:func:`trace_line_chains`).
+* **Curvature-dependent stroke choice** (seed §3.1, eq 3, Fig. 13–14; Lake
+  et al. 2000): Lake picks, per silhouette edge of a mesh, a leftward,
+  straight or rightward stroke texture from the angle between the edge
+  ``E1`` and its successor ``E2``. This is an *image-space version*: the
+  traced chains are cut into strokes of a given arc length, ``E1`` and ``E2``
+  are the chords of each stroke's two halves, and the stroke's texture is
+  mapped onto the straight quad over its chord, as Lake maps textures onto
+  the quads of the edges (:func:`plan_strokes`, :func:`render_strokes`).
+* **Contour shaking** (seed §4.1, eq 14–15, Fig. 30–31; Lee et al. 2006):
+  the screen is divided into a regular grid of rectangles whose vertices get
+  texture-coordinate offsets ``y = a sin(b x + c) + r``; the contour image is
+  redrawn through the distorted grid (bilinear inside each rectangle, what
+  texturing the rectangles does), several copies with their own phase ``c``
+  and random ``r`` overlap and darken where they overlap, and the light
+  factor ``I'c = l_c I_c`` (eq 14) scales the contour (:func:`shake_contours`).
+
+Randomness is seeded explicitly from ``(seed, key, copy)`` with
+:class:`numpy.random.SeedSequence`, so results never depend on the number of
+worker processes or the call order.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+
+import cv2
+import numpy as np
+
+from ..errors import ParamError
+
+__all__ = [
+    "LineChain",
+    "trace_line_chains",
+    "smooth_chain",
+    "resample_chain",
+    "stroke_turn",
+    "stroke_class",
+    "stroke_textures",
+    "plan_strokes",
+    "render_strokes",
+    "curvature_strokes",
+    "boil_key",
+    "shake_offsets",
+    "shake_contours",
+]
+
+LEFTWARD, STRAIGHT, RIGHTWARD = -1, 0, 1
+
+
+def _check_2d(name: str, a: np.ndarray) -> np.ndarray:
+    a = np.asarray(a)
+    if a.ndim != 2:
+        raise ParamError(f"{name} must be (H, W), got shape {a.shape}")
+    return a
+
+
+# ---------------------------------------------------------------------------
+# tracing
+# ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class LineChain:
+    """A traced chain of pixels.
+
+    Attributes
+    ----------
+    points : ndarray
+        ``(N, 2)`` float64 ``(x, y)`` = ``(column, row)`` pixel centres, each
+        8-adjacent to the next.
+    closed : bool
+        The last point is adjacent to the first (a ring).
+    """
+
+    points: np.ndarray
+    closed: bool
+
+
+def trace_line_chains(mask: np.ndarray, *, min_points: int = 2, thin: bool = False) -> list[LineChain]:
+    """Trace the pixels of a line mask into chains (OpenCV border following).
+
+    Parameters
+    ----------
+    mask : ndarray
+        ``(H, W)``; values >= 0.5 are line pixels.
+    min_points : int
+        Drop chains with fewer points (>= 1).
+    thin : bool
+        Thin the mask to one-pixel lines first (Zhang–Suen,
+        ``cv2.ximgproc.thinning``); use it for lines wider than a pixel.
+
+    Returns
+    -------
+    list of LineChain
+        Every line pixel belongs to exactly one chain (pixels the border
+        follower walks round, such as the centre of a line crossing, become
+        one-point chains, kept when ``min_points`` is 1). Use ``thin`` for
+        lines wider than a pixel.
+
+    Examples
+    --------
+    >>> m = np.zeros((5, 8), np.float32); m[2, 1:7] = 1
+    >>> [(c.points[:, 0].tolist(), c.closed) for c in trace_line_chains(m)]
+    [([1.0, 2.0, 3.0, 4.0, 5.0, 6.0], False)]
+    """
+    mask = _check_2d("mask", mask)
+    if min_points < 1:
+        raise ParamError(f"min_points must be >= 1, got {min_points}")
+    on = (np.nan_to_num(np.asarray(mask, np.float32), nan=0.0) >= 0.5).astype(np.uint8)
+    if thin and on.any():
+        on = (cv2.ximgproc.thinning(on * 255) > 0).astype(np.uint8)
+    h, w = on.shape
+    contours, _ = cv2.findContours(on, cv2.RETR_LIST, cv2.CHAIN_APPROX_NONE)
+    visited = np.zeros(h * w, bool)
+    chains: list[LineChain] = []
+    for c in sorted(contours, key=lambda c: (-len(c), int(c[0, 0, 1]), int(c[0, 0, 0]))):
+        pts = c[:, 0, :]
+        idx = pts[:, 1].astype(np.int64) * w + pts[:, 0]
+        first = np.zeros(len(idx), bool)
+        _, where = np.unique(idx, return_index=True)
+        first[where] = True
+        first &= ~visited[idx]
+        if not first.any():
+            continue
+        visited[idx[first]] = True
+        if first.all():
+            closed = len(pts) > 2 and np.abs(pts[0] - pts[-1]).max() <= 1
+            chains.append(LineChain(pts.astype(np.float64), bool(closed)))
+            continue
+        # runs of first visits; a run through the end continues at the start (contours are cyclic)
+        change = np.flatnonzero(np.diff(first.astype(np.int8))) + 1
+        bounds = np.concatenate([[0], change, [len(first)]])
+        runs = [(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if first[a]]
+        if len(runs) > 1 and runs[0][0] == 0 and runs[-1][1] == len(first):
+            a0, b0 = runs.pop(0)
+            a1, b1 = runs.pop()
+            seg = np.concatenate([pts[a1:b1], pts[a0:b0]])
+            chains.append(LineChain(seg.astype(np.float64), False))
+        for a, b in runs:
+            chains.append(LineChain(pts[a:b].astype(np.float64), False))
+    if min_points == 1:  # pixels the border follower walks round (line crossings, blob interiors)
+        rest = np.flatnonzero(on.reshape(-1).astype(bool) & ~visited)
+        for i in rest.tolist():
+            chains.append(LineChain(np.array([[float(i % w), float(i // w)]]), False))
+    return [c for c in chains if len(c.points) >= min_points]
+
+
+def smooth_chain(points: np.ndarray, *, sigma: float = 1.0, closed: bool = False) -> np.ndarray:
+    """Gaussian smoothing of a polyline's points (removes the staircase of rasterised lines).
+
+    Open chains are extended by point reflection about their end points, so
+    the ends stay where they are and straight lines stay straight.
+
+    Parameters
+    ----------
+    points : ndarray
+        ``(N, 2)`` points.
+    sigma : float
+        Standard deviation along the chain, in points (pixels), >= 0.
+    closed : bool
+        Wrap around (a ring).
+
+    Returns
+    -------
+    ndarray
+        ``(N, 2)`` float64.
+
+    Examples
+    --------
+    >>> p = np.array([[0, 0], [1, 0], [2, 1], [3, 1], [4, 2], [5, 2]], float)
+    >>> smooth_chain(p, sigma=1.0)[[0, -1]].round(9).tolist()
+    [[0.0, 0.0], [5.0, 2.0]]
+    """
+    p = np.asarray(points, np.float64)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise ParamError(f"points must be (N, 2), got shape {p.shape}")
+    if not sigma >= 0:
+        raise ParamError(f"sigma must be >= 0, got {sigma}")
+    n = len(p)
+    if sigma == 0 or n < 3:
+        return p.copy()
+    r = max(1, int(math.ceil(3 * sigma)))
+    k = np.exp(-0.5 * (np.arange(-r, r + 1) / sigma) ** 2)
+    k /= k.sum()
+    if closed:
+        reps = int(math.ceil(r / n))
+        ext = np.concatenate([p] * (2 * reps + 1))
+        off = reps * n
+        pad = ext[off - r: off + n + r]
+    else:
+        r = min(r, n - 1)
+        k = np.exp(-0.5 * (np.arange(-r, r + 1) / sigma) ** 2)
+        k /= k.sum()
+        head = 2 * p[0] - p[r:0:-1]
+        tail = 2 * p[-1] - p[-2:-2 - r:-1]
+        pad = np.concatenate([head, p, tail])
+    out = np.stack([np.convolve(pad[:, j], k, mode="valid") for j in range(2)], axis=1)
+    return out
+
+
+def resample_chain(points: np.ndarray, *, spacing: float = 1.0, closed: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Points at equal arc-length ``spacing`` along a polyline.
+
+    Returns
+    -------
+    points : ndarray
+        ``(M, 2)`` float64.
+    s : ndarray
+        ``(M,)`` arc length of each point.
+
+    Examples
+    --------
+    >>> q, s = resample_chain(np.array([[0.0, 0.0], [4.0, 0.0]]), spacing=1.0)
+    >>> q[:, 0].tolist(), s.tolist()
+    ([0.0, 1.0, 2.0, 3.0, 4.0], [0.0, 1.0, 2.0, 3.0, 4.0])
+    """
+    p = np.asarray(points, np.float64)
+    if not spacing > 0:
+        raise ParamError(f"spacing must be > 0, got {spacing}")
+    if closed and len(p) > 2:
+        p = np.concatenate([p, p[:1]])
+    seg = np.hypot(*np.diff(p, axis=0).T) if len(p) > 1 else np.zeros(0)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    total = s[-1]
+    if total == 0:
+        return p[:1].copy(), np.zeros(1)
+    m = int(math.floor(total / spacing + 1e-9))
+    t = np.arange(m + 1) * spacing
+    if total - t[-1] > 1e-9 and not closed:
+        t = np.append(t, total)
+    return np.stack([np.interp(t, s, p[:, 0]), np.interp(t, s, p[:, 1])], axis=1), t
+
+
+# ---------------------------------------------------------------------------
+# curvature-dependent stroke choice (eq 3)
+# ---------------------------------------------------------------------------
+def stroke_turn(e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
+    """Signed turning angle from edge ``E1`` to its successor ``E2``, in degrees.
+
+    Positive for a left turn *as seen on screen* (rows grow downwards, so a
+    left turn is clockwise in ``(x, y)`` row/column arithmetic).
+
+    Parameters
+    ----------
+    e1, e2 : ndarray
+        ``(..., 2)`` ``(dx, dy)`` vectors in pixel coordinates.
+
+    Returns
+    -------
+    ndarray
+        ``(...)`` float64 degrees in (-180, 180].
+
+    Examples
+    --------
+    >>> stroke_turn(np.array([1.0, 0.0]), np.array([1.0, -1.0])).round(6).tolist()  # right then up: left turn
+    45.0
+    """
+    e1 = np.asarray(e1, np.float64)
+    e2 = np.asarray(e2, np.float64)
+    cross = e1[..., 0] * e2[..., 1] - e1[..., 1] * e2[..., 0]
+    dot = e1[..., 0] * e2[..., 0] + e1[..., 1] * e2[..., 1]
+    return np.degrees(np.arctan2(-cross, dot))
+
+
+def stroke_class(turn: np.ndarray, *, angle: float = 15.0) -> np.ndarray:
+    """Lake's stroke choice (seed eq 3): leftward (-1), straight (0) or rightward (+1).
+
+    Eq 3 compares the product of an edge with its successor against
+    ``±cos(d)``; we read it as a test on the signed turning angle ``θ``
+    between them (eq 3's ``E1·E2`` being ``sin θ`` when ``E2`` is taken as
+    the successor's normal): ``θ >= d`` gives the leftward texture,
+    ``θ <= -d`` the rightward one, anything in between the straight one.
+
+    Parameters
+    ----------
+    turn : ndarray
+        Signed turning angles in degrees (positive = left), see :func:`stroke_turn`.
+    angle : float
+        The threshold ``d`` in degrees, in [0, 180].
+
+    Returns
+    -------
+    ndarray
+        int8 classes.
+
+    Examples
+    --------
+    >>> stroke_class(np.array([-30.0, -5.0, 0.0, 14.9, 15.0]), angle=15).tolist()
+    [1, 0, 0, 0, -1]
+    """
+    if not 0 <= angle <= 180:
+        raise ParamError(f"angle must be in [0, 180] degrees, got {angle}")
+    t = np.asarray(turn, np.float64)
+    out = np.zeros(t.shape, np.int8)
+    out[(t >= angle) & (t > 0)] = LEFTWARD
+    out[(t <= -angle) & (t < 0)] = RIGHTWARD
+    return out
+
+
+@lru_cache(maxsize=16)
+def _textures(length: int, across: int, width: float, bow: float, half_span: float) -> np.ndarray:
+    tau = (np.arange(length) + 0.5) / length
+    v = (1 - (np.arange(across) + 0.5) / across * 2) * half_span  # pixels; + = left of the stroke (row 0)
+    taper = np.clip(np.sin(np.pi * tau) ** 0.6 * 1.15, 0.0, 1.0)
+    hw = 0.5 * width * taper  # half thickness, pixels
+    out = np.empty((3, across, length), np.float32)
+    for i, sgn in enumerate((1.0, 0.0, -1.0)):  # leftward bows left (+v), straight, rightward
+        vc = sgn * bow * 4 * tau * (1 - tau)
+        d = np.abs(v[:, None] - vc[None, :])
+        out[i] = np.clip(hw[None, :] + 0.5 - d, 0.0, 1.0)
+    out.setflags(write=False)
+    return out
+
+
+def stroke_textures(*, width: float = 2.5, bow: float = 1.5, length: int = 64) -> np.ndarray:
+    """Lake's three stroke textures (Fig. 13): leftward, straight and rightward strokes.
+
+    Each is a tapered stroke of ``width`` pixels whose centre line bows
+    ``bow`` pixels to the left, not at all, or to the right (a parabola over
+    the stroke's length), anti-aliased.
+
+    Parameters
+    ----------
+    width : float
+        Stroke thickness in screen pixels at its middle, > 0.
+    bow : float
+        Lateral offset of the middle, pixels, >= 0.
+    length : int
+        Texels along the stroke.
+
+    Returns
+    -------
+    ndarray
+        ``(3, A, length)`` float32 coverage, A texels across (row 0 is the
+        stroke's left side); order leftward, straight, rightward.
+
+    Examples
+    --------
+    >>> t = stroke_textures(width=2, bow=2)
+    >>> t.shape[0], bool(t[1].max() == 1.0)
+    (3, True)
+    """
+    if not width > 0:
+        raise ParamError(f"width must be > 0 pixels, got {width}")
+    if not bow >= 0:
+        raise ParamError(f"bow must be >= 0 pixels, got {bow}")
+    half = _half_span(width, bow)
+    across = max(8, int(math.ceil(2 * half * 4)))
+    return _textures(int(length), across, float(width), float(bow), half)
+
+
+def _half_span(width: float, bow: float) -> float:
+    return width / 2 + bow + 1.5
+
+
+def plan_strokes(mask: np.ndarray, *, stroke_length: float = 24.0, angle: float = 15.0, overlap: float = 0.2,
+                 smoothing: float = 1.5, min_length: float = 4.0, thin: bool = True) -> dict[str, np.ndarray]:
+    """Cut traced contours into strokes and choose each stroke's texture (eq 3).
+
+    Chains (see :func:`trace_line_chains`) are smoothed, resampled at one
+    pixel and cut into pieces of ``stroke_length`` pixels of arc length
+    that overlap by ``overlap`` of their length (so there are no gaps where
+    the contour bends, the problem the seed notes for Lake's quads). For
+    each piece, ``E1`` and ``E2`` are the chords of its two halves; their
+    signed turning angle picks the leftward, straight or rightward texture.
+
+    Parameters
+    ----------
+    mask : ndarray
+        ``(H, W)`` line mask (>= 0.5 is line).
+    stroke_length : float
+        Arc length of a stroke, pixels, >= 2.
+    angle : float
+        Eq 3's threshold ``d``, degrees.
+    overlap : float
+        Fraction of a stroke shared with the next, in [0, 0.9].
+    smoothing : float
+        Gaussian sigma (pixels) applied to the chains before cutting.
+    min_length : float
+        Chains shorter than this (pixels) are dropped.
+    thin : bool
+        Thin the mask to one-pixel lines first.
+
+    Returns
+    -------
+    dict
+        ``p0``, ``p1`` (``(S, 2)`` chord ends ``(x, y)``), ``mid`` (``(S, 2)``
+        arc midpoints), ``turn`` (``(S,)`` degrees, + = left) and ``cls``
+        (``(S,)`` int8: -1 leftward, 0 straight, +1 rightward).
+
+    Examples
+    --------
+    >>> m = np.zeros((40, 60), np.float32); m[20, 5:55] = 1
+    >>> s = plan_strokes(m, stroke_length=16)
+    >>> bool((s["cls"] == 0).all()), len(s["cls"]) >= 3
+    (True, True)
+    """
+    if not stroke_length >= 2:
+        raise ParamError(f"stroke_length must be >= 2 pixels, got {stroke_length}")
+    if not 0 <= overlap <= 0.9:
+        raise ParamError(f"overlap must be in [0, 0.9], got {overlap}")
+    p0s, p1s, mids = [], [], []
+    step = stroke_length * (1 - overlap)
+    for ch in trace_line_chains(mask, min_points=2, thin=thin):
+        pts = smooth_chain(ch.points, sigma=smoothing, closed=ch.closed)
+        q, s = resample_chain(pts, spacing=1.0, closed=ch.closed)
+        total = s[-1]
+        if total < min_length:
+            continue
+        n = max(1, int(math.ceil((total - stroke_length) / step)) + 1) if total > stroke_length else 1
+        if n == 1:
+            starts = np.array([0.0])
+            length = total
+        else:
+            starts = np.linspace(0.0, total - stroke_length, n) if not ch.closed else np.arange(n) * (total / n)
+            length = stroke_length
+        for a in starts:
+            b = a + length
+            sa = np.array([a, (a + b) / 2, b])
+            if ch.closed:
+                sa = sa % total
+            xs = np.interp(sa, s, q[:, 0])
+            ys = np.interp(sa, s, q[:, 1])
+            p0s.append((xs[0], ys[0]))
+            mids.append((xs[1], ys[1]))
+            p1s.append((xs[2], ys[2]))
+    if not p0s:
+        z2 = np.zeros((0, 2))
+        return {"p0": z2, "p1": z2.copy(), "mid": z2.copy(), "turn": np.zeros(0), "cls": np.zeros(0, np.int8)}
+    p0, mid, p1 = np.array(p0s), np.array(mids), np.array(p1s)
+    turn = stroke_turn(mid - p0, p1 - mid)
+    return {"p0": p0, "p1": p1, "mid": mid, "turn": turn, "cls": stroke_class(turn, angle=angle)}
+
+
+def render_strokes(shape: Sequence[int], strokes: dict[str, np.ndarray], *, width: float = 2.5,
+                   bow: float = 1.5) -> np.ndarray:
+    """Draw planned strokes: each class's texture mapped onto the quad over the stroke's chord.
+
+    Parameters
+    ----------
+    shape : tuple of int
+        ``(H, W)``.
+    strokes : dict
+        From :func:`plan_strokes` (``p0``, ``p1``, ``cls``).
+    width : float
+        Stroke thickness, pixels.
+    bow : float
+        Lateral bow of the leftward/rightward textures, pixels.
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` float32 coverage (strokes combined with max).
+    """
+    h, w = int(shape[0]), int(shape[1])
+    out = np.zeros((h, w), np.float32)
+    if len(strokes["cls"]) == 0:
+        return out
+    tex = stroke_textures(width=width, bow=bow)
+    across, length = tex.shape[1:]
+    half = _half_span(width, bow)
+    for p0, p1, c in zip(strokes["p0"], strokes["p1"], strokes["cls"]):
+        d = p1 - p0
+        n = float(np.hypot(*d))
+        if n < 1e-6:
+            d = np.array([1.0, 0.0]) * 1e-3
+            n = 1e-3
+        t = d / n
+        left = np.array([t[1], -t[0]])  # left of the direction, as seen on screen
+        # texel (u, v) centre -> screen: p0 + t*n*(u+0.5)/length + left*half*(1 - 2(v+0.5)/across)
+        ax = t * n / length
+        ay = -left * 2 * half / across
+        org = p0 + ax * 0.5 + left * half + ay * 0.5
+        corners = np.array([p0 + left * half, p0 - left * half, p1 + left * half, p1 - left * half])
+        x0 = max(0, int(math.floor(corners[:, 0].min())) - 1)
+        y0 = max(0, int(math.floor(corners[:, 1].min())) - 1)
+        x1 = min(w, int(math.ceil(corners[:, 0].max())) + 2)
+        y1 = min(h, int(math.ceil(corners[:, 1].max())) + 2)
+        if x1 <= x0 or y1 <= y0:
+            continue
+        m = np.array([[ax[0], ay[0], org[0] - x0], [ax[1], ay[1], org[1] - y0]], np.float64)
+        patch = cv2.warpAffine(tex[int(c) + 1], m, (x1 - x0, y1 - y0), flags=cv2.INTER_LINEAR,
+                               borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+        roi = out[y0:y1, x0:x1]
+        np.maximum(roi, patch, out=roi)
+    return out
+
+
+def curvature_strokes(mask: np.ndarray, *, stroke_length: float = 24.0, width: float = 2.5, angle: float = 15.0,
+                      bow: float = 1.5, overlap: float = 0.2, smoothing: float = 1.5,
+                      thin: bool = True) -> np.ndarray:
+    """Curvature-dependent strokes along the contours of a line mask (seed eq 3, image-space version).
+
+    :func:`plan_strokes` then :func:`render_strokes`; see them for the parameters.
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` float32 coverage.
+
+    Examples
+    --------
+    >>> m = np.zeros((30, 40), np.float32); m[15, 5:35] = 1
+    >>> c = curvature_strokes(m, stroke_length=12, width=2)
+    >>> bool(c[15, 10:30].min() > 0.5), float(c[:10].max())
+    (True, 0.0)
+    """
+    mask = _check_2d("mask", mask)
+    plan = plan_strokes(mask, stroke_length=stroke_length, angle=angle, overlap=overlap, smoothing=smoothing,
+                        thin=thin)
+    return render_strokes(mask.shape, plan, width=width, bow=bow)
+
+
+# ---------------------------------------------------------------------------
+# contour shaking (eq 14-15)
+# ---------------------------------------------------------------------------
+def boil_key(frame: int | None, boil: int) -> int:
+    """Which random offsets a frame uses: new ones every ``boil`` frames, 0 = never.
+
+    Examples
+    --------
+    >>> [boil_key(f, 2) for f in (1, 2, 3, 4)], boil_key(7, 0), boil_key(None, 3)
+    ([0, 1, 1, 2], 0, 0)
+    """
+    if boil < 0:
+        raise ParamError(f"boil must be >= 0 frames, got {boil}")
+    if boil == 0 or frame is None:
+        return 0
+    return int(frame) // int(boil)
+
+
+def _rng(seed: int, key: int, copy: int) -> np.random.Generator:
+    k = 2 * key if key >= 0 else -2 * key - 1  # SeedSequence entropy must be >= 0
+    return np.random.default_rng(np.random.SeedSequence([int(seed), k, int(copy), 0x5A4B]))
+
+
+def shake_offsets(shape: Sequence[int], *, amplitude: float = 1.5, period: float = 80.0, randomness: float = 0.5,
+                  cell: int = 16, seed: int = 0, key: int = 0, copy: int = 0) -> np.ndarray:
+    """Texture-coordinate offsets of one shaken copy (seed eq 15): ``a sin(b x + c) + r`` on a grid.
+
+    The screen is divided into a regular grid of ``cell``-pixel rectangles
+    whose vertices sit at the pixel positions ``(j cell + (cell - 1)/2,
+    i cell + (cell - 1)/2)``. At vertex ``(x, y)`` the vertical offset is
+    ``a sin(b x + c_y) + r_y`` and the horizontal one ``a sin(b y + c_x) + r_x``,
+    with ``b = 2π / period``, the phases ``c`` uniform in [0, 2π) per copy and
+    ``r`` uniform in ``[-randomness a, randomness a]`` per vertex; between
+    vertices the offsets are interpolated bilinearly (what texturing the
+    rectangles does; beyond the outermost vertices they are constant).
+    Each component is therefore bounded by ``a + max|r| = a (1 + randomness)``,
+    and ``a = 0`` gives no offset at all.
+
+    Parameters
+    ----------
+    shape : tuple of int
+        ``(H, W)``.
+    amplitude : float
+        ``a``, pixels, >= 0.
+    period : float
+        ``2π / b``, pixels, > 0.
+    randomness : float
+        ``max|r| / a``, >= 0.
+    cell : int
+        Rectangle size, pixels, >= 2.
+    seed, key, copy : int
+        Randomness: the generator is seeded from ``(seed, key, copy)`` only
+        (``key`` from :func:`boil_key`).
+
+    Returns
+    -------
+    ndarray
+        ``(H, W, 2)`` float32 ``(dx, dy)`` in pixels.
+
+    Examples
+    --------
+    >>> d = shake_offsets((40, 60), amplitude=2.0, randomness=0.5, seed=3)
+    >>> d.shape, bool(np.abs(d).max() <= 3.0)
+    ((40, 60, 2), True)
+    >>> float(np.abs(shake_offsets((8, 8), amplitude=0.0)).max())
+    0.0
+    """
+    h, w = int(shape[0]), int(shape[1])
+    if h < 1 or w < 1:
+        raise ParamError(f"shape must be at least 1x1, got {(h, w)}")
+    if not (amplitude >= 0 and math.isfinite(amplitude)):
+        raise ParamError(f"amplitude must be >= 0 pixels, got {amplitude}")
+    if not period > 0:
+        raise ParamError(f"period must be > 0 pixels, got {period}")
+    if not randomness >= 0:
+        raise ParamError(f"randomness must be >= 0, got {randomness}")
+    if not (int(cell) == cell and cell >= 2):
+        raise ParamError(f"cell must be an integer >= 2 pixels, got {cell}")
+    cell = int(cell)
+    if seed < 0:
+        raise ParamError(f"seed must be >= 0, got {seed}")
+    if amplitude == 0:
+        return np.zeros((h, w, 2), np.float32)
+    gh, gw = -(-h // cell), -(-w // cell)
+    rng = _rng(seed, key, copy)
+    c_x, c_y = rng.uniform(0.0, 2 * math.pi, 2)
+    r = rng.uniform(-1.0, 1.0, (gh, gw, 2)) * (randomness * amplitude)
+    b = 2 * math.pi / period
+    vx = np.arange(gw) * cell + (cell - 1) / 2  # vertex positions: rectangle centres
+    vy = np.arange(gh) * cell + (cell - 1) / 2
+    grid = np.empty((gh, gw, 2), np.float32)
+    grid[..., 0] = amplitude * np.sin(b * vy + c_x)[:, None] + r[..., 0]
+    grid[..., 1] = amplitude * np.sin(b * vx + c_y)[None, :] + r[..., 1]
+    # bilinear between vertices; cv2.resize samples source (x + 0.5) / cell - 0.5: exactly the vertices above
+    up = cv2.resize(grid, (gw * cell, gh * cell), interpolation=cv2.INTER_LINEAR)
+    return np.ascontiguousarray(up[:h, :w])
+
+
+def shake_contours(contour: np.ndarray, *, amplitude: float = 1.5, period: float = 80.0, randomness: float = 0.5,
+                   copies: int = 3, light: float = 1.0, cell: int = 16, seed: int = 0, key: int = 0) -> np.ndarray:
+    """Hand-drawn contours (Lee et al. 2006; seed §4.1, eq 14–15, Fig. 30–31).
+
+    The contour image (line coverage, 1 = full graphite) is first scaled by
+    the light factor, ``I'c = l_c I_c`` (eq 14), then redrawn ``copies``
+    times through grids distorted by :func:`shake_offsets` (each copy its own
+    phase and random vertex offsets). Each copy carries darkness
+    ``s = 1 - (1 - I'c)^(1/n)``, and the copies combine as overlapping
+    strokes do, ``1 - Π (1 - s_k)``: where they overlap the line is as dark
+    as the original, where they part each is lighter, so multiple strokes
+    show and darken where they cross. With ``a = 0`` the copies coincide and
+    the result is exactly ``I'c``.
+
+    Parameters
+    ----------
+    contour : ndarray
+        ``(H, W)`` line coverage in [0, 1] (NaN counts as 0).
+    amplitude, period, randomness, cell, seed, key
+        See :func:`shake_offsets`.
+    copies : int
+        ``n``, overlapping strokes, >= 1.
+    light : float
+        ``l_c``, the contour light factor of eq 14, in [0, 1].
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` float32 coverage in [0, 1].
+
+    Examples
+    --------
+    >>> c = np.zeros((32, 32), np.float32); c[16, 4:28] = 1
+    >>> bool(np.array_equal(shake_contours(c, amplitude=0), c))
+    True
+    >>> s = shake_contours(c, amplitude=2, seed=1)
+    >>> bool(s[:12].max() == 0 and s[21:].max() == 0)
+    True
+    """
+    contour = _check_2d("contour", contour)
+    if not (int(copies) == copies and copies >= 1):
+        raise ParamError(f"copies must be an integer >= 1, got {copies}")
+    if not 0 <= light <= 1:
+        raise ParamError(f"light must be in [0, 1], got {light}")
+    c = np.clip(np.nan_to_num(np.asarray(contour, np.float32), nan=0.0, posinf=1.0, neginf=0.0), 0.0, 1.0)
+    c = c * np.float32(light) if light != 1 else c
+    if amplitude == 0:
+        shake_offsets(contour.shape, amplitude=0.0, period=period, randomness=randomness, cell=cell, seed=seed)
+        return c.astype(np.float32)
+    h, w = contour.shape
+    n = int(copies)
+    bound = amplitude * (1.0 + randomness)
+    m = int(math.ceil(bound)) + 2  # margin a sample can come from
+    out = np.zeros((h, w), np.float32)
+    tile = 128
+    th, tw = -(-h // tile), -(-w // tile)
+    nz = np.zeros((th * tile, tw * tile), bool)
+    nz[:h, :w] = c > 0
+    blocks = nz.reshape(th, tile, tw, tile).any(axis=(1, 3)).astype(np.uint8)
+    if not blocks.any():
+        return out
+    reach = -(-m // tile)
+    blocks = cv2.dilate(blocks, np.ones((2 * reach + 1, 2 * reach + 1), np.uint8))
+    per = c if n == 1 else (1.0 - cv2.pow(1.0 - c, 1.0 / n)).astype(np.float32)
+    src = cv2.copyMakeBorder(per, m, m, m, m, cv2.BORDER_CONSTANT, value=0.0)
+    maps = []
+    for k in range(n):
+        d = shake_offsets((h, w), amplitude=amplitude, period=period, randomness=randomness, cell=cell, seed=seed,
+                          key=key, copy=k)
+        maps.append(cv2.add(d, (float(m), float(m), 0.0, 0.0)))  # relative to the padded source
+    flags = cv2.INTER_LINEAR | cv2.WARP_RELATIVE_MAP
+    for ty, tx in zip(*np.nonzero(blocks)):
+        y0, x0 = int(ty) * tile, int(tx) * tile
+        y1, x1 = min(h, y0 + tile), min(w, x0 + tile)
+        window = src[y0: y1 + 2 * m, x0: x1 + 2 * m]
+        keep = None
+        for mp in maps:
+            moved = cv2.remap(window, mp[y0:y1, x0:x1], None, flags, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+            keep = 1.0 - moved if keep is None else keep * (1.0 - moved)
+        out[y0:y1, x0:x1] = 1.0 - keep
+    return np.clip(out, 0.0, 1.0)

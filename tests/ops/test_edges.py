@@ -1,0 +1,413 @@
+"""Edges and lines (seed §3.1, §4.2.1): analytic steps, creases, ids, V·N; extremes; AA; bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from npr_comp.errors import ParamError
+from npr_comp.ops.edges import (AA_MODES, EDGE_OPERATORS, background_adjacent, color_edges, depth_edges,
+                                double_contour, draw_lines, far_side, id_edges, line_coverage, normal_edges,
+                                reduced_widths, silhouette_edges)
+
+OPS = EDGE_OPERATORS
+
+
+def step(h=8, w=10, col=4, near=2.0, far=3.0):
+    z = np.full((h, w), near, np.float32)
+    z[:, col:] = far
+    return z
+
+
+# --- depth (C0) ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("op", OPS)
+def test_depth_step_gives_edge_exactly_at_near_side(op):
+    e = depth_edges(step(), operator=op)
+    assert e.dtype == np.float32
+    assert np.array_equal(np.nonzero(e.any(0))[0], [3])
+    assert e[:, 3].all()
+
+
+@pytest.mark.parametrize("op", OPS)
+def test_depth_step_far_side_on_the_left(op):
+    z = step(near=3.0, far=2.0)  # left is farther: the edge sits on column 4 (the near side)
+    assert np.array_equal(np.nonzero(depth_edges(z, operator=op).any(0))[0], [4])
+
+
+@pytest.mark.parametrize("op", OPS)
+def test_horizontal_step_and_diagonal(op):
+    z = step().T.copy()
+    assert np.array_equal(np.nonzero(depth_edges(z, operator=op).any(1))[0], [3])
+
+
+@pytest.mark.parametrize("op", OPS)
+def test_smooth_ramp_gives_no_edge(op):
+    z = np.tile(np.linspace(1.0, 2.0, 200, dtype=np.float32), (5, 1))
+    assert not depth_edges(z, threshold=0.05, operator=op).any()
+
+
+def test_threshold_is_relative_jump():
+    assert depth_edges(step(near=2.0, far=2.2), threshold=0.05).any()  # 10 % > 5 %
+    assert not depth_edges(step(near=2.0, far=2.06), threshold=0.05).any()  # 3 % < 5 %
+
+
+@pytest.mark.parametrize("op", OPS)
+@pytest.mark.parametrize("scale", [1e-3, 1000.0, 1e6])
+def test_scale_invariant(op, scale):
+    rng = np.random.default_rng(0)
+    z = (1.0 + rng.random((40, 50)) * 0.01).astype(np.float32)  # noise below the threshold
+    z[10:30, 15:35] *= 0.5  # a near box
+    z[:, :5] = np.inf  # background
+    ref = depth_edges(z, operator=op)
+    assert ref.any()
+    assert np.array_equal(depth_edges(z * np.float32(scale), operator=op), ref)
+
+
+@pytest.mark.parametrize("op", OPS)
+@pytest.mark.parametrize("bg", [0.0, 1e10, np.inf, np.nan])
+def test_background_conventions_agree(op, bg):
+    z = np.full((6, 8), bg, np.float32)
+    z[2:4, 2:5] = 0.7
+    e = depth_edges(z, operator=op)
+    expect = np.zeros_like(e)
+    expect[2:4, 2:5] = 1  # every pixel of the 2x3 block touches the background
+    assert np.array_equal(e, expect)
+    assert np.isfinite(e).all()
+
+
+def test_grazing_plane_laplacian_never_fires():
+    """A floor towards the horizon: inverse depth is affine, so the Laplacian operator is silent."""
+    h, w = 120, 80
+    rows = np.arange(h, dtype=np.float64)[:, None] + 0.5
+    z = np.broadcast_to(200.0 / (rows - 0.0 + 1.0), (h, w)).astype(np.float32)  # 1/z affine in y
+    assert depth_edges(z, operator="neighbour").any()  # per-pixel jumps pass 5 % near the horizon
+    assert not depth_edges(z, operator="laplacian").any()
+
+
+def test_orthographic_laplacian_on_depth():
+    z = np.tile(np.linspace(1, 3, 50, dtype=np.float32), (4, 1))  # a plane: z affine
+    z[:, 30:] += 2.0
+    e = depth_edges(z, operator="laplacian", perspective=False)
+    assert np.array_equal(np.nonzero(e.any(0))[0], [29])
+
+
+def test_all_background_and_constant_give_nothing():
+    for op in OPS:
+        assert not depth_edges(np.zeros((4, 4), np.float32), operator=op).any()
+        assert not depth_edges(np.ones((1, 1), np.float32), operator=op).any()
+        assert not depth_edges(np.full((5, 5), 3.0, np.float16), operator=op).any()
+
+
+def test_depth_float16_and_huge():
+    z = step().astype(np.float16)
+    assert np.array_equal(depth_edges(z), depth_edges(step()))
+    # under the 'auto' policy depths >= 1e9 are background (Blender's sky); 'inf' keeps them
+    assert np.array_equal(depth_edges(step() * np.float32(1e30), background="inf"), depth_edges(step()))
+    assert not depth_edges(step() * np.float32(1e30)).any()
+
+
+def test_depth_bad_input():
+    with pytest.raises(ParamError, match="threshold must be > 0"):
+        depth_edges(step(), threshold=0)
+    with pytest.raises(ParamError, match=r"\(H, W\)"):
+        depth_edges(np.zeros((2, 2, 2)))
+    with pytest.raises(ParamError, match="operator must be one of"):
+        depth_edges(step(), operator="canny")
+
+
+def test_far_side():
+    assert np.array_equal(np.nonzero(far_side(step()).any(0))[0], [4])
+
+
+# --- normals (C1) --------------------------------------------------------------------------------
+def crease(angle_deg: float, h=8, w=10, col=5):
+    n = np.zeros((h, w, 3), np.float32)
+    n[:, :col] = (0, 0, 1)
+    a = np.radians(angle_deg)
+    n[:, col:] = (np.sin(a), 0, np.cos(a))
+    return n
+
+
+@pytest.mark.parametrize("op", OPS)
+def test_90_degree_crease_found_at_30_not_at_100(op):
+    n = crease(90)
+    e = normal_edges(n, threshold=30, operator=op)
+    assert np.array_equal(np.nonzero(e.any(0))[0], [4])
+    assert e[:, 4].all()
+    assert not normal_edges(n, threshold=100, operator=op).any()
+
+
+@pytest.mark.parametrize("op", OPS)
+def test_crease_angle_threshold_is_degrees(op):
+    assert normal_edges(crease(45), threshold=40, operator=op).any()
+    assert not normal_edges(crease(35), threshold=40, operator=op).any()
+
+
+def test_normal_planes_and_unnormalised_input_agree():
+    n = crease(60)
+    planes = [n[..., k].copy() for k in range(3)]
+    assert np.array_equal(normal_edges(planes, threshold=30), normal_edges(n, threshold=30))
+    assert np.array_equal(normal_edges(n * 7.5, threshold=30), normal_edges(n, threshold=30))
+
+
+@pytest.mark.parametrize("op", OPS)
+def test_normal_edges_ignore_invalid_normals(op):
+    n = crease(90)
+    n[:, 5:] = 0  # zero-length
+    n[0, 0] = np.nan
+    n[1, 1] = np.inf
+    e = normal_edges(n, threshold=30, operator=op)
+    assert not e[:, 3:].any() and np.isfinite(e).all()
+
+
+def test_normal_edges_skip_the_far_side_of_silhouettes():
+    n = crease(90)
+    z = step(near=3.0, far=2.0, col=5)  # right surface in front: the jump is its silhouette
+    assert normal_edges(n, threshold=30).any()
+    assert not normal_edges(n, threshold=30, depth=z).any()
+
+
+# --- ids -----------------------------------------------------------------------------------------
+def test_id_edges_exact_one_pixel_boundaries():
+    ids = np.zeros((7, 7), np.float32)
+    ids[2:5, 2:5] = 4
+    e = id_edges(ids)
+    expect = np.zeros_like(e)
+    expect[2:5, 2:5] = 1
+    expect[3, 3] = 0
+    assert np.array_equal(e, expect)
+
+
+def test_id_edges_follow_depth_to_the_nearer_object():
+    ids = np.zeros((1, 6), np.float32)
+    ids[0, :3], ids[0, 3:] = 1, 2
+    z = np.ones((1, 6), np.float32)
+    z[0, 3:] = 0.5  # object 2 is nearer
+    assert id_edges(ids, depth=z).tolist() == [[0, 0, 0, 1, 0, 0]]
+    assert id_edges(ids, depth=np.ones((1, 6), np.float32)).tolist() == [[0, 0, 0, 1, 0, 0]]  # ties: larger id
+
+
+def test_id_edges_nan_and_float_ids():
+    ids = np.array([[1.0001, 1.0, np.nan, 2.0]], np.float32)
+    assert id_edges(ids).tolist() == [[0, 1, 0, 1]]  # 1.0001 rounds to 1; NaN is the background, 0
+
+
+def test_background_adjacent():
+    z = np.full((5, 5), np.inf, np.float32)
+    z[1:4, 1:4] = 1.0
+    b = background_adjacent(z)
+    assert b.sum() == 8 and not b[2, 2]
+
+
+# --- colour and V·N ------------------------------------------------------------------------------
+def test_color_edges_step_and_same_colour_overlap():
+    rgb = np.zeros((6, 8, 3), np.float32)
+    rgb[:, 4:] = 1.0
+    assert np.array_equal(np.nonzero(color_edges(rgb).any(0))[0], [3])  # the darker side
+    same = np.full((6, 8, 3), 0.5, np.float32)  # two objects of one colour at different depths
+    z = step(h=6, w=8)
+    assert not color_edges(same).any() and depth_edges(z).any()  # the seed's point
+
+
+@pytest.mark.parametrize("op", OPS)
+def test_color_edges_operators_finite(op):
+    rgb = np.random.default_rng(1).random((16, 16, 3)).astype(np.float32)
+    rgb[3, 3] = np.nan
+    e = color_edges(rgb, threshold=0.3, operator=op)
+    assert e.shape == (16, 16) and np.isfinite(e).all()
+
+
+def test_silhouette_edges_sphere_band():
+    """Orthographic unit sphere: V·N = n_z, so the band is sqrt(1 - t^2) <= r/R."""
+    h = w = 101
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float64)
+    x, y = (xx - 50) / 45, (50 - yy) / 45
+    r2 = x * x + y * y
+    n = np.zeros((h, w, 3), np.float32)
+    inside = r2 < 1
+    n[..., 0], n[..., 1] = np.where(inside, x, 0), np.where(inside, y, 0)
+    n[..., 2] = np.where(inside, np.sqrt(np.clip(1 - r2, 0, 1)), 0)
+    t = 0.3
+    band = silhouette_edges(n, threshold=t) > 0
+    assert np.array_equal(band, inside & (n[..., 2] <= t))
+    assert band.any() and not band[50, 50]
+    soft = silhouette_edges(n, threshold=t, softness=0.5)
+    assert soft.max() == 1.0 and np.isfinite(soft).all() and ((soft > 0) & ~band).sum() == 0
+
+
+def test_silhouette_edges_perspective_view_vectors():
+    from npr_comp.camera import view_vectors
+    from npr_comp.testing import sphere_scene
+
+    planes, cam = sphere_scene(60, 80)
+    n = np.stack([planes["N.X"], planes["N.Y"], planes["N.Z"]], -1)
+    vv = view_vectors((60, 80), cam)
+    vn_true = np.einsum("hwc,hwc->hw", n, vv)
+    band = silhouette_edges(n, vv, threshold=0.2) > 0
+    inside = planes["id"] > 0
+    assert np.array_equal(band, inside & (vn_true <= 0.2))
+    # the orthographic approximation disagrees for a perspective camera (the point of per-pixel V)
+    assert not np.array_equal(band, silhouette_edges(n, threshold=0.2) > 0)
+
+
+# --- line drawing --------------------------------------------------------------------------------
+def test_line_coverage_width_and_antialiasing():
+    e = np.zeros((1, 9), np.float32)
+    e[0, 4] = 1
+    for aa in ("fast", "exact"):
+        assert line_coverage(e, width=1, aa=aa).tolist() == [[0, 0, 0, 0, 1, 0, 0, 0, 0]]
+        c3 = line_coverage(e, width=3, aa=aa)[0]
+        assert c3.tolist() == [0, 0, 0, 1, 1, 1, 0, 0, 0]
+        c25 = line_coverage(e, width=2.5, aa=aa)[0]
+        assert 0 < c25[3] < 1 and c25[4] == 1
+    assert not line_coverage(np.zeros((3, 3), np.float32), width=4).any()
+    with pytest.raises(ParamError):
+        line_coverage(e, width=-1)
+    with pytest.raises(ParamError, match="aa must be"):
+        line_coverage(e, aa="msaa")
+
+
+@pytest.mark.parametrize("aa", AA_MODES)
+def test_line_coverage_modes_agree_on_a_straight_line(aa):
+    e = np.zeros((21, 40), np.float32)
+    e[10, 5:35] = 1
+    c = line_coverage(e, width=3, aa=aa)
+    assert c.dtype == np.float32 and 0 <= c.min() and c.max() <= 1
+    mid = c[:, 12:28]
+    assert np.allclose(mid[9:12], 1.0, atol=0.02)  # the 3-px core
+    assert mid[:8].max() < 0.02 and mid[13:].max() < 0.02
+    if aa == "none":
+        assert set(np.unique(c)) <= {0.0, 1.0}
+
+
+def test_fast_matches_exact_within_a_sixteenth():
+    rng = np.random.default_rng(3)
+    e = (rng.random((60, 60)) > 0.995).astype(np.float32)
+    for w in (1.5, 2.0, 4.0, 7.0):
+        f = line_coverage(e, width=w, aa="fast")
+        x = line_coverage(e, width=w, aa="exact")
+        assert np.abs(f - x).max() <= 0.3  # chamfer vs Euclidean at off-axis distances
+        assert np.abs(f - x).mean() < 0.03
+
+
+def test_smooth_removes_the_staircase():
+    """A line at 20°: its edge pixels are a staircase; smooth AA puts the coverage centroid back on the line."""
+    h, w = 80, 160
+    e = np.zeros((h, w), np.float32)
+    xs = np.arange(10, 150)
+    slope = np.tan(np.radians(20))
+    ys = np.rint(10 + slope * (xs - 10)).astype(int)
+    e[ys, xs] = 1
+    true = 10 + slope * (np.arange(w) - 10)
+    errs = {}
+    for aa in ("fast", "smooth"):
+        c = line_coverage(e, width=2, aa=aa)
+        cols = np.arange(30, 130)
+        cy = (c[:, cols] * np.arange(h)[:, None]).sum(0) / c[:, cols].sum(0)
+        errs[aa] = np.abs(cy - true[cols]).mean()
+    assert errs["smooth"] < 0.5 * errs["fast"]
+
+
+def test_variable_widths_from_reduction():
+    z = np.tile(np.linspace(1, 10, 50, dtype=np.float32), (21, 1))
+    wmap = reduced_widths(z, 6.0, start=1.0, end=10.0, minimum=0.25)
+    assert wmap[0, 0] == 6.0 and abs(wmap[0, -1] - 1.5) < 1e-6
+    assert (np.diff(wmap[0]) <= 1e-6).all()
+    e = np.zeros((21, 50), np.float32)
+    e[10, :] = 1
+    for aa in ("fast", "exact", "smooth"):
+        c = line_coverage(e, width=wmap, aa=aa)
+        near = (c[:, 3] > 0.5).sum()
+        far = (c[:, 46] > 0.5).sum()
+        assert near >= 5 and far <= 2, (aa, near, far)
+
+
+def test_reduced_widths_background_and_errors():
+    z = np.array([[np.inf, 0.0, 2.0]], np.float32)
+    assert reduced_widths(z, 4.0, start=1.0, end=3.0, minimum=0.5).tolist() == [[2.0, 2.0, 3.0]]
+    with pytest.raises(ParamError):
+        reduced_widths(z, 4.0, start=3.0, end=1.0)
+
+
+def test_draw_lines_over():
+    rgba = np.ones((1, 2, 4), np.float32)
+    cov = np.array([[0.0, 0.5]], np.float32)
+    out = draw_lines(rgba, cov, color=(0, 0, 0, 1))
+    assert out[0, 0].tolist() == [1, 1, 1, 1]
+    assert out[0, 1].tolist() == [0.5, 0.5, 0.5, 1]
+    rgba = np.zeros((1, 1, 4), np.float32)
+    assert draw_lines(rgba, np.ones((1, 1)), color=(1, 0, 0, 0.5)).tolist() == [[[0.5, 0, 0, 0.5]]]
+
+
+def test_double_contour_profile():
+    e = np.zeros((1, 15), np.float32)
+    e[0, 7] = 1
+    total, white = double_contour(e, white_width=5, black_width=2)
+    assert (total[0, 3:12] == 1).all() and total[0, 2] < 0.5
+    assert (white[0, 5:10] == 1).all() and white[0, 4] < 0.5
+    black = total - white
+    assert (black[0, [3, 4, 10, 11]] == 1).all()
+
+
+def test_tiny_images():
+    for op in OPS:
+        assert depth_edges(np.ones((1, 1), np.float32), operator=op).shape == (1, 1)
+        assert normal_edges(np.ones((1, 1, 3), np.float32), operator=op).shape == (1, 1)
+        assert normal_edges(np.ones((2, 1, 3), np.float32), operator=op).shape == (2, 1)
+    assert id_edges(np.ones((1, 1), np.float32)).shape == (1, 1)
+    for aa in AA_MODES:
+        assert line_coverage(np.ones((1, 1), np.float32), width=2, aa=aa).shape == (1, 1)
+
+
+# --- real files ----------------------------------------------------------------------------------
+def test_nan_free_on_bright_rings_nan_inf(shared_data):
+    from npr_comp.io.exr import read_exr
+
+    planes = read_exr(str(shared_data / "TestImages" / "BrightRingsNanInf.exr"))
+    names = sorted(planes)
+    rgb = np.stack([planes[c] for c in ("R", "G", "B") if c in planes], -1)
+    assert not np.isfinite(rgb).all()  # the file really has NaN/inf
+    for op in OPS:
+        for out in (depth_edges(rgb[..., 0], operator=op), normal_edges(rgb, operator=op),
+                    color_edges(rgb, operator=op), silhouette_edges(rgb), id_edges(rgb[..., 0], depth=rgb[..., 1])):
+            assert np.isfinite(out).all() and out.min() >= 0 and out.max() <= 1, names
+    cov = line_coverage(depth_edges(rgb[..., 0]), width=2.5, aa="smooth")
+    assert np.isfinite(cov).all()
+
+
+def test_beachball_background_zero_is_background(shared_data):
+    from npr_comp.io.aovs import read_aovs
+
+    img = read_aovs(str(shared_data / "Beachball" / "multipart.0001.exr"), roles=["depth"])
+    z = img.role_plane("depth")
+    raw = np.asarray(z, np.float32)
+    e0 = depth_edges(np.where(np.isfinite(raw) & (raw > 0), raw, 0.0).astype(np.float32))
+    einf = depth_edges(np.where(np.isfinite(raw) & (raw > 0), raw, np.inf).astype(np.float32))
+    assert e0.any() and np.array_equal(e0, einf)
+
+
+def test_blender_sky_1e10():
+    from pathlib import Path
+
+    from npr_comp.io.exr import read_exr
+
+    f = Path(__file__).resolve().parents[1] / "data" / "blender" / "shot.0001.exr"
+    planes = read_exr(str(f), channels=["ViewLayer.Depth.Z"])
+    z = planes["ViewLayer.Depth.Z"]
+    assert (z >= 1e9).any()  # Blender's sky
+    e = depth_edges(z)
+    assert e.any()
+    assert np.array_equal(e, depth_edges(np.where(z >= 1e9, np.inf, z).astype(np.float32)))
+
+
+def test_despeckle_drops_specks_keeps_lines():
+    from npr_comp.ops.edges import despeckle
+
+    z = np.full((30, 30), 9.7, np.float32)
+    z[10, 10] = 10.3  # a stray depth sample: a 4-pixel ring of edges
+    z[20:, :] = 4.0  # a real step
+    e = depth_edges(z)
+    assert e[9:12, 9:12].sum() == 4
+    d = despeckle(e, min_pixels=6)
+    assert not d[5:15, 5:15].any() and d[20].all()  # the step is marked on its near side, row 20
+    assert np.array_equal(despeckle(e, min_pixels=0), e > 0)

@@ -1,0 +1,332 @@
+"""Line and pencil nodes in graphs: Outline styling, mattes, DoubleContour, CurvatureStrokes, ContourShake, Pencil.
+
+Synthetic AOVs (analytic spheres, npr_comp.testing) plus the Blender fixture and, when present,
+the shared OpenEXR images; determinism of the random nodes across ``-j``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from npr_comp.cli import main
+from npr_comp.evaluate import Evaluator
+from npr_comp.graph import Graph, load_graph
+from npr_comp.image import Image, ImageMeta
+from npr_comp.io.images import read_image, write_image
+from npr_comp.registry import Context, registry
+from npr_comp.testing import write_sphere_sequence
+
+ROOT = Path(__file__).resolve().parents[1]
+BLENDER = ROOT / "tests" / "data" / "blender" / "shot.####.exr"
+
+
+@pytest.fixture(scope="module")
+def seq(tmp_path_factory) -> str:
+    return write_sphere_sequence(tmp_path_factory.mktemp("seq"), [1, 2, 3, 4])
+
+
+def evaluate(nodes: dict, out: str, frame: int | None = 1) -> Image:
+    g = Graph.from_dict({"version": 1, "nodes": nodes, "outputs": {"main": out}})
+    return next(iter(Evaluator(g).evaluate(["main"], frame).values()))
+
+
+def run(op: str, img: Image, frame: int | None = 1, **params) -> Image:
+    nt = registry()[op]
+    return nt.fn(Context(node="t", op=op, frame=frame), img, **nt.resolve_params(params))
+
+
+def synthetic() -> Image:
+    """40x60: an object (id 1, depth 2) in front of background (id 0, +inf), with a 90° crease at column 30."""
+    h, w = 40, 60
+    z = np.full((h, w), np.inf, np.float32)
+    z[10:30, 10:50] = 2.0
+    ids = np.where(np.isfinite(z), 1.0, 0.0).astype(np.float32)
+    n = np.zeros((3, h, w), np.float32)
+    n[2][10:30, 10:30] = 1.0  # facing the camera
+    n[0][10:30, 30:50] = 1.0  # facing right: a crease at columns 29|30
+    rgb = np.full((h, w), 0.5, np.float32)
+    planes = {"R": rgb, "G": rgb, "B": rgb, "A": np.ones((h, w), np.float32), "Z": z, "id": ids,
+              "N.X": n[0], "N.Y": n[1], "N.Z": n[2]}
+    roles = {"beauty": ("R", "G", "B", "A"), "depth": ("Z",), "id": ("id",), "normal": ("N.X", "N.Y", "N.Z")}
+    return Image(planes, ImageMeta(roles=roles, normal_space="camera"))
+
+
+# --- Outline ---------------------------------------------------------------------------------------
+def test_outline_keeps_its_knobs_and_graph(seq, tmp_path):
+    knobs = {p.name for p in registry()["Outline"].params}
+    assert {"width", "depth_threshold", "normal_threshold", "color", "use_depth", "use_normal", "use_id"} <= knobs
+    g = json.loads((ROOT / "graphs" / "outline.json").read_text())
+    assert g["nodes"]["read"]["params"]["file"] == "../example_aovs/shot.####.exr"
+    assert g["nodes"]["write"]["params"]["file"] == "../out/outline.####.png"
+    gp = tmp_path / "outline.json"
+    gp.write_text(json.dumps(g))
+    assert main(["run", str(gp), "--input", seq, "--output", str(tmp_path / "o.####.png"), "--frames", "1", "-q"]) == 0
+    img = read_image(str(tmp_path / "o.0001.png"))
+    assert img[..., :3].min() < 0.05 and np.isfinite(img).all()
+
+
+def test_outline_outer_and_inner_styled_separately():
+    out = run("Outline", synthetic(), width=1.0, color=[0, 0, 0, 1], inner_color=[1, 0, 0, 1], aa="none")
+    r, g = out["R"], out["G"]
+    assert r[20, 10] == 0 and g[20, 10] == 0  # silhouette (against the background): outer, black
+    assert r[20, 29] == 1 and g[20, 29] == 0  # crease: inner, red
+    assert r[20, 20] == 0.5  # interior untouched
+    only_outer = run("Outline", synthetic(), width=1.0, lines="outer", aa="none")
+    assert only_outer["R"][20, 29] == 0.5 and only_outer["R"][20, 10] == 0
+    only_inner = run("Outline", synthetic(), width=1.0, lines="inner", aa="none")
+    assert only_inner["R"][20, 29] == 0 and only_inner["R"][20, 10] == 0.5
+
+
+def test_outline_inner_scale_and_coverage_channel():
+    thin = run("Outline", synthetic(), width=5.0, inner_scale=0.2, aa="exact")
+    cov = thin["lines"]
+    assert (cov[20, 24:34] > 0.5).sum() <= 2  # inner 1 px
+    assert (cov[20, 7:14] > 0.5).sum() >= 5  # outer 5 px
+
+
+def test_outline_draw_off_only_measures():
+    img = synthetic()
+    out = run("Outline", img, draw=False, channel="lines")
+    assert np.array_equal(out["R"], img["R"])
+    assert out["lines"].max() == 1.0
+
+
+def test_outline_width_reduction_with_depth():
+    img = synthetic()
+    z = img["Z"].copy()
+    z[10:30, 30:50] = 20.0  # the right half far away
+    img = img.with_channels({"Z": z})
+    out = run("Outline", img, width=4.0, reduction_min=0.25, reduction_start=2.0, reduction_end=20.0,
+              use_normal=False, use_id=False, aa="exact")
+    cov = out["lines"]
+    near = (cov[5:15, 20] > 0.5).sum()  # top silhouette, near half
+    far = (cov[5:15, 40] > 0.5).sum()
+    assert near > far >= 1
+
+
+@pytest.mark.parametrize("op", ["neighbour", "sobel", "scharr", "laplacian"])
+@pytest.mark.parametrize("aa", ["none", "fast", "exact", "smooth"])
+def test_outline_operators_and_aa_on_spheres(seq, op, aa):
+    img = evaluate({"read": {"op": "Read", "params": {"file": seq}},
+                    "o": {"op": "Outline", "inputs": {"image": "read"},
+                          "params": {"operator": op, "aa": aa, "use_vn": True}}}, "o")
+    assert np.isfinite(img["R"]).all() and img["lines"].max() == 1.0
+
+
+def test_outline_needs_some_geometry():
+    img = Image({"R": np.zeros((4, 4)), "G": np.zeros((4, 4)), "B": np.zeros((4, 4))},
+                ImageMeta(roles={"beauty": ("R", "G", "B")}))
+    with pytest.raises(Exception, match="depth, normal or id"):
+        run("Outline", img)
+
+
+# --- mattes and DrawLines ------------------------------------------------------------------------
+def test_matte_nodes_feed_drawlines_through_read(seq):
+    """The mattes are made downstream of Read: Read must not be asked for them (produces)."""
+    img = evaluate({
+        "read": {"op": "Read", "params": {"file": seq}},
+        "d": {"op": "DepthEdges", "inputs": {"aovs": "read"}, "params": {"operator": "sobel"}},
+        "n": {"op": "NormalEdges", "inputs": {"aovs": "d"}},
+        "i": {"op": "IdEdges", "inputs": {"aovs": "n"}},
+        "c": {"op": "ColorEdges", "inputs": {"aovs": "i"}},
+        "v": {"op": "SilhouetteEdges", "inputs": {"aovs": "c"}},
+        "draw": {"op": "DrawLines", "inputs": {"image": "v"},
+                 "params": {"channels": ["edges.depth", "edges.id"], "width": 3, "aa": "smooth"}},
+    }, "draw")
+    for ch in ("edges.depth", "edges.normal", "edges.id", "edges.color", "edges.vn", "lines"):
+        assert ch in img.names and np.isfinite(img[ch]).all()
+    assert img["edges.depth"].max() == 1 and img["lines"].max() == 1
+
+
+# --- DoubleContour ---------------------------------------------------------------------------------
+def two_objects(header_fg: str | None = None) -> Image:
+    h, w = 40, 80
+    z = np.full((h, w), np.inf, np.float32)
+    ids = np.zeros((h, w), np.float32)
+    z[10:30, 5:30], ids[10:30, 5:30] = 3.0, 1
+    z[10:30, 45:75], ids[10:30, 45:75] = 3.0, 2
+    attrs = {} if header_fg is None else {"npr:foregroundIds": header_fg}
+    return Image({"Z": z, "id": ids}, ImageMeta(roles={"depth": ("Z",), "id": ("id",)}, attributes=attrs))
+
+
+def around(cov: np.ndarray) -> tuple[float, float]:
+    return float(cov[:, :38].max()), float(cov[:, 40:].max())
+
+
+def test_double_contour_foreground_ids():
+    assert around(run("DoubleContour", two_objects(), foreground_ids=[1])["lines.double"]) == (1.0, 0.0)
+    assert around(run("DoubleContour", two_objects(), foreground_ids=None)["lines.double"]) == (1.0, 1.0)
+    assert around(run("DoubleContour", two_objects("[2]"), foreground_ids=[])["lines.double"]) == (0.0, 1.0)
+    assert around(run("DoubleContour", two_objects(), foreground_ids=[])["lines.double"]) == (1.0, 1.0)
+    with pytest.raises(Exception, match="foreground_ids"):
+        run("DoubleContour", two_objects(), foreground_ids="1")
+
+
+def test_double_contour_white_core_black_rims():
+    out = run("DoubleContour", two_objects(), white_width=4, black_width=1, aa="exact", foreground_ids=None)
+    r = out["R"][20]
+    assert out.names[-1] == "lines.double" or "lines.double" in out.names
+    # the left object's silhouette at column 5: white core, black rims, black background outside
+    assert r[5] == 1.0 and r[4] == 1.0
+    assert r[2] < 0.5 and r[8] < 0.5  # rims / background
+    assert out["A"].max() == 1.0
+
+
+def test_double_contour_contact_with_a_background_object():
+    """A foreground object standing on a background one at nearly the same depth keeps its line."""
+    h, w = 30, 30
+    z = np.full((h, w), 5.0, np.float32)
+    ids = np.ones((h, w), np.float32)  # ground, id 1 (background class)
+    z[5:20, 10:20], ids[5:20, 10:20] = 5.02, 2  # object behind the ground by a hair along its base
+    img = Image({"Z": z, "id": ids}, ImageMeta(roles={"depth": ("Z",), "id": ("id",)}))
+    cov = run("DoubleContour", img, foreground_ids=[2], aa="none")["lines.double"]
+    assert cov[19, 10:20].min() == 1.0  # the base line is continuous
+
+
+# --- CurvatureStrokes --------------------------------------------------------------------------------
+def test_curvature_strokes_node(seq):
+    img = evaluate({"read": {"op": "Read", "params": {"file": seq}},
+                    "o": {"op": "Outline", "inputs": {"image": "read"}, "params": {"draw": False}},
+                    "s": {"op": "CurvatureStrokes", "inputs": {"image": "o"}, "params": {"source": "lines"}},
+                    "s2": {"op": "CurvatureStrokes", "inputs": {"image": "s"}, "params": {"channel": "strokes2"}}},
+                   "s2")
+    assert img["strokes"].max() > 0.9 and img["strokes2"].max() > 0.9
+    assert np.isfinite(img["R"]).all()
+
+
+# --- ContourShake --------------------------------------------------------------------------------------
+def lines_image() -> Image:
+    c = np.zeros((48, 64), np.float32)
+    c[24, 4:60] = 1
+    c[5:40, 30] = 1
+    return Image({"lines": c})
+
+
+def test_contour_shake_boil_and_frames():
+    nt = registry()["ContourShake"]
+    assert not nt.frame_dependent(nt.resolve_params({"boil": 0}))
+    assert nt.frame_dependent(nt.resolve_params({"boil": 2}))
+    img = lines_image()
+    still = [run("ContourShake", img, frame=f, boil=0, amplitude=2.0)["lines"] for f in (1, 2, 3)]
+    assert np.array_equal(still[0], still[1]) and np.array_equal(still[0], still[2])
+    boil = [run("ContourShake", img, frame=f, boil=2, amplitude=2.0)["lines"] for f in (2, 3, 4)]
+    assert np.array_equal(boil[0], boil[1]) and not np.array_equal(boil[1], boil[2])
+    assert not np.array_equal(still[0], img["lines"])
+
+
+def test_contour_shake_identity_and_out_channel():
+    img = lines_image()
+    out = run("ContourShake", img, amplitude=0.0, out_channel="shaken", draw=False)
+    assert np.array_equal(out["shaken"], img["lines"]) and np.array_equal(out["lines"], img["lines"])
+    drawn = run("ContourShake", img, amplitude=1.0, color=[0, 0, 0, 1])
+    assert drawn["R"].min() < 0.1 and drawn["R"].max() == 1.0  # on white paper (no beauty)
+
+
+def test_contour_shake_is_frame_independent_in_the_cache(seq):
+    """boil 0: with a still input the shaken result is computed once for every frame; boil 1: per frame."""
+    still = seq.replace("####", "0001")
+    for boil, computes in ((0, 1), (1, 3)):
+        g = Graph.from_dict({"version": 1, "nodes": {
+            "read": {"op": "Read", "params": {"file": still}},
+            "o": {"op": "Outline", "inputs": {"image": "read"}, "params": {"draw": False}},
+            "s": {"op": "ContourShake", "inputs": {"image": "o"}, "params": {"boil": boil}},
+        }, "outputs": {"main": "s"}})
+        events = []
+        ev = Evaluator(g, callbacks=[events.append])
+        results = [ev.evaluate(["main"], f)["s"]["lines"] for f in (1, 2, 3)]
+        assert sum(1 for e in events if e.node == "s" and not e.cached) == computes
+        assert np.array_equal(results[0], results[2]) == (boil == 0)
+
+
+# --- Pencil ----------------------------------------------------------------------------------------
+def test_pencil_node_tone_follows_light(seq, tmp_path):
+    img = evaluate({"read": {"op": "Read", "params": {"file": seq}},
+                    "p": {"op": "Pencil", "inputs": {"image": "read"},
+                          "params": {"light_direction": [1, 0, 0.3], "channel": "pencil.tone", "shadows": False,
+                                     "background_hatching": 1.0}}}, "p")
+    tone = img["pencil.tone"]
+    ids = img["id"]
+    ball = ids == 1
+    xs = np.nonzero(ball)[1]
+    mid = (xs.min() + xs.max()) / 2
+    lit = tone[ball & (np.arange(tone.shape[1])[None, :] > mid)].mean()
+    dark = tone[ball & (np.arange(tone.shape[1])[None, :] < mid)].mean()
+    assert lit > dark + 0.1
+    assert np.isfinite(img["R"]).all() and img["A"].min() == 1.0
+    # a user paper image
+    write_image(str(tmp_path / "paper.png"), np.random.default_rng(0).random((16, 16, 3)).astype(np.float32))
+    img2 = evaluate({"read": {"op": "Read", "params": {"file": seq}},
+                     "p": {"op": "Pencil", "inputs": {"image": "read"},
+                           "params": {"paper": str(tmp_path / "paper.png"), "tone": "luminance",
+                                      "direction": "screen"}}}, "p")
+    assert np.isfinite(img2["R"]).all()
+
+
+def test_pencil_graph_runs_and_is_deterministic_across_jobs(seq, tmp_path):
+    """graphs/pencil.json (shaking with boil) renders the same pixels with -j 1 and -j 2."""
+    g = ROOT / "graphs" / "pencil.json"
+    doc = json.loads(g.read_text())
+    assert {n["op"] for n in doc["nodes"].values()} >= {"Pencil", "ContourShake"}
+    assert doc["nodes"]["shake"]["params"]["boil"] > 0
+    outs = {}
+    for j in (1, 2):
+        pattern = str(tmp_path / f"j{j}" / "p.####.png")
+        assert main(["run", str(g), "--input", seq, "--output", pattern, "--frames", "1-4", "-j", str(j), "-q"]) == 0
+        outs[j] = [read_image(pattern.replace("####", f"{f:04d}")) for f in range(1, 5)]
+    for a, b in zip(outs[1], outs[2]):
+        assert np.array_equal(a, b)
+    assert not np.array_equal(outs[1][0], outs[1][2])  # frames differ (boil, moving sphere)
+    assert outs[1][0].std() > 0.01
+
+
+# --- real data ---------------------------------------------------------------------------------------
+def test_blender_multilayer_world_normals():
+    img = evaluate({"read": {"op": "Read", "params": {"file": str(BLENDER)}},
+                    "o": {"op": "Outline", "inputs": {"image": "read"}, "params": {"use_vn": True}},
+                    "d": {"op": "DoubleContour", "inputs": {"image": "o"}, "params": {"foreground_ids": None}}},
+                   "d", frame=2)
+    for ch in ("R", "lines", "lines.double"):
+        assert np.isfinite(img[ch]).all()
+    assert img["lines"].max() == 1.0 and img["lines"].mean() < 0.5
+
+
+def test_beachball_outline(shared_data):
+    pattern = str(shared_data / "Beachball" / "multipart.####.exr")
+    img = evaluate({"read": {"op": "Read", "params": {"file": pattern}},
+                    "o": {"op": "Outline", "inputs": {"image": "read"}}}, "o", frame=1)
+    assert img["lines"].max() == 1.0 and np.isfinite(img["R"]).all()
+
+
+def test_bright_rings_nan_inf_through_nodes(shared_data):
+    from npr_comp.io.exr import read_exr
+
+    planes = read_exr(str(shared_data / "TestImages" / "BrightRingsNanInf.exr"))
+    r = planes["R"]
+    img = Image({"R": r, "G": planes["G"], "B": planes["B"], "Z": r, "N.X": planes["R"], "N.Y": planes["G"],
+                 "N.Z": planes["B"]},
+                ImageMeta(roles={"beauty": ("R", "G", "B"), "depth": ("Z",), "normal": ("N.X", "N.Y", "N.Z")},
+                          normal_space="camera"))
+    out = run("Outline", img, use_color=True, use_vn=True, aa="smooth")
+    assert np.isfinite(out["lines"]).all()
+    shaken = run("ContourShake", out, amplitude=2.0)
+    assert np.isfinite(shaken["lines"]).all()
+    pen = run("Pencil", img, light_direction=[0, 0, 1])
+    assert np.isfinite(pen["R"]).all()
+
+
+def test_shipped_graphs_validate():
+    for name in ("outline", "pencil"):
+        load_graph(ROOT / "graphs" / f"{name}.json")
+
+
+def test_outline_min_pixels_despeckles():
+    img = synthetic()
+    z = img["Z"].copy()
+    z[20, 20] = 2.5  # a stray sample inside the object
+    img = img.with_channels({"Z": z})
+    assert run("Outline", img, use_normal=False, aa="none", width=1)["lines"][19:22, 19:22].sum() == 4
+    assert run("Outline", img, use_normal=False, aa="none", width=1, min_pixels=6)["lines"][17:24, 17:24].sum() == 0
