@@ -529,8 +529,28 @@ def pixel_rays(
         d[..., 1] = y[:, None]
         d[..., 2] = -1.0
     else:
-        d = _ray_dirs(arg, u[None, :], v[:, None])
-        d = d * np.where(d[..., 2:3] > 0, -1.0, 1.0)  # towards -z, in front of the camera
+        # cross(a(u), b(v)) with a depending on the column only and b on the row only:
+        # each component is a difference of two outer products (no (H, W, 3) cross), computed
+        # as contiguous planes and interleaved once at the end.
+        a = (arg[0, :3][None, :] - np.multiply.outer(u, arg[3, :3])).astype(np.float32)  # (W, 3)
+        b = (arg[1, :3][None, :] - np.multiply.outer(v, arg[3, :3])).astype(np.float32)  # (H, 3)
+        x = np.multiply.outer(b[:, 2], a[:, 1])
+        x -= np.multiply.outer(b[:, 1], a[:, 2])
+        y = np.multiply.outer(b[:, 0], a[:, 2])
+        y -= np.multiply.outer(b[:, 2], a[:, 0])
+        z = np.multiply.outer(b[:, 1], a[:, 0])
+        z -= np.multiply.outer(b[:, 0], a[:, 1])
+        # towards -z (in front of the camera), unit length
+        k = x * x
+        k += y * y
+        k += z * z
+        np.sqrt(k, out=k)
+        np.divide(np.where(z > 0, np.float32(-1), np.float32(1)), k, out=k)
+        out = np.empty((h, w, 3), dtype=np.float32)
+        np.multiply(x, k, out=out[..., 0])
+        np.multiply(y, k, out=out[..., 1])
+        np.multiply(z, k, out=out[..., 2])
+        return out
     d /= np.linalg.norm(d, axis=-1, keepdims=True)
     return d.astype(np.float32)
 

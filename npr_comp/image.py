@@ -155,23 +155,27 @@ class Image:
     (2, 3, 2)
     """
 
-    __slots__ = ("_channels", "meta")
+    __slots__ = ("_channels", "meta", "_shape")
 
-    def __init__(self, channels: Mapping[str, np.ndarray], meta: ImageMeta | None = None) -> None:
+    def __init__(self, channels: Mapping[str, np.ndarray], meta: ImageMeta | None = None, *,
+                 shape: tuple[int, int] | None = None) -> None:
         chans: dict[str, np.ndarray] = {}
-        shape: tuple[int, int] | None = None
+        given = tuple(shape) if shape is not None else None
         for name, plane in channels.items():
             a = np.asarray(plane)
             if a.ndim != 2:
                 raise ValueError(f"channel '{name}' must be 2-D (H, W), got shape {a.shape}")
             if shape is None:
                 shape = a.shape
-            elif a.shape != shape:
+            if a.shape != shape:
                 raise ValueError(f"channel '{name}' has shape {a.shape}, expected {shape} like the others")
             if a.dtype != np.float32 or not a.flags.c_contiguous:
                 a = np.ascontiguousarray(a, dtype=np.float32)
             chans[name] = a
         self._channels = chans
+        self._shape: tuple[int, int] = tuple(shape) if shape is not None else (0, 0)  # type: ignore[assignment]
+        if given is not None and given != self._shape:
+            raise ValueError(f"channels have shape {self._shape}, but shape={given} was given")
         meta = meta or ImageMeta()
         roles = {r: tuple(c for c in names if c in chans) for r, names in meta.roles.items()}
         roles = {r: names for r, names in roles.items() if names}
@@ -192,10 +196,8 @@ class Image:
 
     @property
     def shape(self) -> tuple[int, int]:
-        """``(H, W)``; ``(0, 0)`` for an image without channels."""
-        for a in self._channels.values():
-            return a.shape  # type: ignore[return-value]
-        return (0, 0)
+        """``(H, W)`` (an image without channels keeps the size it was given)."""
+        return self._shape
 
     def __contains__(self, name: object) -> bool:
         return name in self._channels
@@ -303,15 +305,15 @@ class Image:
             r = dict(base.roles)
             r.update({k: tuple(v) for k, v in roles.items()})
             base = base.evolve(roles=r)
-        return Image(merged, base)
+        return Image(merged, base, shape=None if self._shape == (0, 0) else self._shape)
 
     def select(self, names: Iterable[str]) -> "Image":
         """A new image with only these channels (in this order)."""
-        return Image({n: self[n] for n in names}, self.meta)
+        return Image({n: self[n] for n in names}, self.meta, shape=self._shape)
 
     def with_meta(self, **changes: Any) -> "Image":
         """The same planes with metadata fields changed."""
-        return Image(self._channels, self.meta.evolve(**changes))
+        return Image(self._channels, self.meta.evolve(**changes), shape=self._shape)
 
     # -- helpers -------------------------------------------------------------
     def _where(self) -> str:

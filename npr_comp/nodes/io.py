@@ -98,7 +98,11 @@ def read(ctx: Context, *, file: str, view: str, aovs: Any, depth_background: str
         info=info,
     )
     available = tuple(info.view_channels(view or None)) if info is not None else img.names
-    return img.with_meta(frame=ctx.frame, available=available)
+    meta = img.meta.evolve(frame=ctx.frame, available=available)
+    if not img.names and info is not None:  # nothing needed but the size (e.g. a format input)
+        x0, y0, x1, y1 = info.display_window
+        return Image({}, meta, shape=(y1 - y0 + 1, x1 - x0 + 1))
+    return Image(img.channels, meta)
 
 
 def _write_channels(img: Image, wanted: list[str]) -> list[str]:
