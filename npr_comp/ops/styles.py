@@ -1,0 +1,338 @@
+"""Comic styles (seed §4.2.1): Spawn's soft cel shading and pseudo edges, Hellboy's
+high-contrast shading (eq 23-24), Sin City's four modes and stylistic shadows.
+
+Inputs are plain arrays: ``u`` is an intensity ``L·N`` (eq 24) or
+``max(L·N, 0)``, masks are boolean ``(H, W)``, colours linear RGB.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import cv2
+import numpy as np
+
+from ..errors import ParamError
+from .ramps import Ramp, _color4
+
+__all__ = [
+    "soft_cel_ramp",
+    "hatch_ramp",
+    "hellboy",
+    "threshold_crossings",
+    "ragged_coverage",
+    "SIN_CITY_MODES",
+    "sin_city",
+    "stylistic_shadows",
+]
+
+SIN_CITY_MODES = ("silhouette", "inverse_silhouette", "foreground_shaded", "shaded")
+
+
+def soft_cel_ramp(
+    levels: Sequence[Any] = (0.2, 0.5, 0.8, 1.0),
+    *,
+    gradient: float = 0.35,
+    pseudo_edges: bool = True,
+    edge_width: float = 0.02,
+    edge_color: Any = 0.0,
+    smooth: bool = False,
+) -> Ramp:
+    """Spindler et al.'s soft cel ramp with pseudo edges (§4.2.1, Fig. 46).
+
+    ``n = len(levels)`` bands spread uniformly over ``[0, 1]``; each band but
+    the last is solid for its first ``1 - gradient`` part, then a gradient
+    to the next band's level ("soft cel shading"). With ``pseudo_edges``
+    a thin interval of ``edge_color`` (``edge_width`` wide, in ramp units)
+    separates each solid part from its gradient.
+
+    Parameters
+    ----------
+    levels : sequence
+        Band colours (grey numbers or RGB), darkest first.
+    gradient : float
+        Fraction of each band given to the gradient, in [0, 1).
+    pseudo_edges : bool
+        Insert the thin dark intervals.
+    edge_width : float
+        Width of a pseudo edge on the ramp's axis (``L·N`` units).
+    edge_color : colour
+        Colour of the pseudo edges.
+    smooth : bool
+        Smoothstep gradients instead of linear ones.
+
+    Examples
+    --------
+    >>> r = soft_cel_ramp([0.2, 1.0], gradient=0.5, edge_width=0.05)
+    >>> [round(p, 3) for p in r.positions]
+    [0.0, 0.25, 0.3, 0.5]
+    >>> [c[0] for c in r.colors], r.interpolation
+    ([0.2, 0.0, 0.2, 1.0], ('constant', 'constant', 'linear', 'constant'))
+    """
+    n = len(levels)
+    if n < 1:
+        raise ParamError("soft_cel_ramp needs at least one level")
+    if not 0 <= gradient < 1:
+        raise ParamError(f"gradient must be in [0, 1), got {gradient}")
+    band = 1.0 / n
+    if pseudo_edges and gradient > 0 and not 0 < edge_width < band * gradient:
+        raise ParamError(f"edge_width must be in (0, {band * gradient:.4g}) (less than a gradient), got {edge_width}")
+    cols = [_color4(c, f"levels[{k}]") for k, c in enumerate(levels)]
+    ec = _color4(edge_color, "edge_color")
+    kind = "smooth" if smooth else "linear"
+    pos: list[float] = []
+    col: list[tuple[float, float, float, float]] = []
+    interp: list[str] = []
+    for k in range(n):
+        start = k * band
+        pos.append(start)
+        col.append(cols[k])
+        interp.append("constant")
+        if k == n - 1 or gradient == 0:
+            continue
+        g = start + band * (1 - gradient)
+        if pseudo_edges:
+            pos += [g, g + edge_width]
+            col += [ec, cols[k]]
+            interp += ["constant", kind]
+        else:
+            pos.append(g)
+            col.append(cols[k])
+            interp.append(kind)
+    return Ramp(tuple(pos), tuple(col), tuple(interp))
+
+
+def hatch_ramp(lines: int = 6, *, limit: float = 0.55, width: float = 0.018, ink: float = 0.0,
+               paper: float = 1.0) -> Ramp:
+    """Cross-hatching with pseudo edges (§4.2.1, Fig. 47): thin ink intervals on the ``L·N`` axis.
+
+    ``lines`` ink intervals of ``width`` evenly spaced over ``[0, limit]``
+    (none above ``limit``: lit areas stay clean). Sampled with ``L·N`` the
+    intervals become iso-illumination lines following the form; a second
+    family from a rotated light crosses them (:mod:`npr_comp.nodes.styles`'s
+    Spawn does that). The ramp is a grey multiplier (``paper`` / ``ink``).
+
+    Examples
+    --------
+    >>> r = hatch_ramp(2, limit=0.5, width=0.02)
+    >>> [round(p, 3) for p in r.positions]
+    [0.0, 0.115, 0.135, 0.365, 0.385]
+    """
+    if lines < 1:
+        raise ParamError(f"lines must be >= 1, got {lines}")
+    if not 0 < limit <= 1:
+        raise ParamError(f"limit must be in (0, 1], got {limit}")
+    spacing = limit / lines
+    if not 0 < width < spacing:
+        raise ParamError(f"width must be in (0, {spacing:.4g}) (the line spacing), got {width}")
+    pos, col = [0.0], [paper]
+    for j in range(lines):
+        c = (j + 0.5) * spacing
+        pos += [c - width / 2, c + width / 2]
+        col += [ink, paper]
+    return Ramp(tuple(pos), tuple(_color4(c, "hatch") for c in col), ("constant",) * len(pos))
+
+
+def hellboy(intensity: np.ndarray, threshold: float = 0.25) -> np.ndarray:
+    """Brown's Hellboy shading (§4.2.1, eq 23): black below ``a``, else ``(i·0.5)² + 0.75`` (times white).
+
+    Parameters
+    ----------
+    intensity : ndarray
+        ``i = L·N`` (eq 24), any shape; NaN counts as dark.
+    threshold : float
+        ``a``.
+
+    Returns
+    -------
+    ndarray
+        float32 grey level, same shape: 0 or in ``[0.75, 1]`` for ``i`` in [0, 1].
+
+    Examples
+    --------
+    >>> hellboy(np.array([0.1, 0.25, 0.5, 1.0]), 0.25).tolist()
+    [0.0, 0.765625, 0.8125, 1.0]
+    """
+    i = np.asarray(intensity, np.float32)
+    lit = i >= np.float32(threshold)
+    h = i * np.float32(0.5)
+    return np.where(lit, h * h + np.float32(0.75), np.float32(0.0)).astype(np.float32)
+
+
+def threshold_crossings(intensity: np.ndarray, threshold: float, *, valid: np.ndarray | None = None) -> np.ndarray:
+    """Shadow-boundary pixels (§4.2.1, eq 24): where the intensity crosses ``a`` between 4-neighbours.
+
+    The image-space form of Brown's edge test (one face above ``a``, the
+    other below): a pixel is on the boundary when it is lit (``i >= a``)
+    and a valid 4-neighbour is not. Only pixels where ``valid`` holds
+    count (silhouettes are the outline's business).
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` float32 mask (1 on boundary pixels).
+
+    Examples
+    --------
+    >>> threshold_crossings(np.array([[0.1, 0.2, 0.6, 0.9]]), 0.5).tolist()
+    [[0.0, 0.0, 1.0, 0.0]]
+    """
+    i = np.asarray(intensity, np.float32)
+    if i.ndim != 2:
+        raise ParamError(f"intensity must be (H, W), got shape {i.shape}")
+    ok = np.isfinite(i) if valid is None else (np.asarray(valid, bool) & np.isfinite(i))
+    lit = (i >= np.float32(threshold)) & ok
+    dark = ~lit & ok
+    e = np.zeros(i.shape, bool)
+    e[:, :-1] |= lit[:, :-1] & dark[:, 1:]
+    e[:, 1:] |= lit[:, 1:] & dark[:, :-1]
+    e[:-1] |= lit[:-1] & dark[1:]
+    e[1:] |= lit[1:] & dark[:-1]
+    return e.astype(np.float32)
+
+
+def ragged_coverage(edges: np.ndarray, *, width: float = 2.0, jitter: float = 0.0, scale: float = 12.0,
+                    seed: int = 0) -> np.ndarray:
+    """Coverage of lines along ``edges`` whose width wobbles with a seeded smooth noise (inked, ragged boundaries).
+
+    ``coverage = clip(w(x)/2 + 0.5 - dist, 0, 1)`` with
+    ``w(x) = width · (1 + jitter · n(x))``, ``n`` a smooth noise in [-1, 1]
+    with features ``scale`` pixels wide, fixed by ``seed`` (the same every
+    frame: no boiling). ``jitter = 0`` is a plain anti-aliased line.
+
+    Examples
+    --------
+    >>> e = np.zeros((1, 7), np.float32); e[0, 3] = 1
+    >>> ragged_coverage(e, width=2).round(2).tolist()
+    [[0.0, 0.0, 0.5, 1.0, 0.5, 0.0, 0.0]]
+    """
+    e = np.asarray(edges, np.float32)
+    if e.ndim != 2:
+        raise ParamError(f"edges must be (H, W), got shape {e.shape}")
+    if not width >= 0 or not 0 <= jitter <= 1:
+        raise ParamError(f"width must be >= 0 and jitter in [0, 1], got {width}, {jitter}")
+    on = np.nan_to_num(e) >= 0.5
+    if width == 0 or not on.any():
+        return np.zeros(e.shape, np.float32)
+    d = cv2.distanceTransform(np.where(on, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    w = np.full(e.shape, width, np.float32)
+    if jitter > 0:
+        h, wd = e.shape
+        rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x4E1B]))
+        gh, gw = max(2, int(np.ceil(h / scale)) + 2), max(2, int(np.ceil(wd / scale)) + 2)
+        g = rng.uniform(-1, 1, (gh, gw)).astype(np.float32)
+        n = cv2.resize(g, (int(gw * scale), int(gh * scale)), interpolation=cv2.INTER_CUBIC)[:h, :wd]
+        w *= 1 + jitter * np.clip(n, -1, 1)
+    return np.clip(w / 2 + 0.5 - d, 0.0, 1.0).astype(np.float32)
+
+
+def stylistic_shadows(rgb: np.ndarray, shadow: np.ndarray, foreground: np.ndarray, *,
+                      surface: np.ndarray | None = None, shadow_color: Sequence[float] = (0.0, 0.0, 0.0)) -> np.ndarray:
+    """Sin City's stylistic shadows (§4.2.1, Fig. 43): black on foreground objects, inverted colour on background ones.
+
+    With ``s = 1 - shadow`` (the occlusion), foreground pixels go to
+    ``shadow_color`` and background pixels to ``1 - rgb``, blended by ``s``
+    (soft or stylized mattes blend). Pixels outside ``surface`` keep their colour.
+
+    Parameters
+    ----------
+    rgb : ndarray
+        ``(H, W, 3)`` the styled image.
+    shadow : ndarray
+        ``(H, W)`` visibility, 1 lit, 0 in shadow.
+    foreground : ndarray of bool
+        ``(H, W)`` foreground objects.
+
+    Examples
+    --------
+    >>> rgb = np.array([[[1.0, 1, 1], [0.2, 0.2, 0.2]]], np.float32)
+    >>> [round(float(x), 3) for x in stylistic_shadows(rgb, np.zeros((1, 2)), np.array([[True, False]]))[0, :, 0]]
+    [0.0, 0.8]
+    """
+    rgb = np.asarray(rgb, np.float32)
+    if rgb.ndim != 3 or rgb.shape[2] != 3:
+        raise ParamError(f"rgb must be (H, W, 3), got shape {rgb.shape}")
+    s = 1.0 - np.clip(np.nan_to_num(np.asarray(shadow, np.float32), nan=1.0), 0.0, 1.0)
+    if surface is not None:
+        s = s * np.asarray(surface, bool)
+    fg = np.asarray(foreground, bool)[..., None]
+    target = np.where(fg, np.asarray(shadow_color, np.float32).ravel()[:3], 1.0 - rgb)
+    return (rgb + (target - rgb) * s[..., None]).astype(np.float32)
+
+
+def sin_city(
+    mode: str,
+    *,
+    surface: np.ndarray,
+    foreground: np.ndarray,
+    shade: np.ndarray | None = None,
+    shadow: np.ndarray | None = None,
+    sky: Sequence[float] = (0.0, 0.0, 0.0),
+    accent: np.ndarray | None = None,
+    accent_rgb: np.ndarray | None = None,
+) -> np.ndarray:
+    """Frank Miller's Sin City modes (§4.2.1, Fig. 42) with stylistic shadows (Fig. 43).
+
+    ======================  ===============================  =====================
+    mode                    foreground                       background (and sky)
+    ======================  ===============================  =====================
+    ``silhouette``          black                            white
+    ``inverse_silhouette``  white                            black
+    ``foreground_shaded``   shaded (``shade``)               black
+    ``shaded``              shaded                           shaded; sky ``sky``
+    ======================  ===============================  =====================
+
+    ``accent`` pixels (the few coloured objects of the comics) take
+    ``accent_rgb`` instead; then :func:`stylistic_shadows` applies where a
+    ``shadow`` matte is given.
+
+    Parameters
+    ----------
+    mode : str
+        One of :data:`SIN_CITY_MODES`.
+    surface, foreground : ndarray of bool
+        ``(H, W)``: pixels holding an object; foreground objects.
+    shade : ndarray, optional
+        ``(H, W)`` black/white shading in [0, 1] (needed by the shaded modes).
+    shadow : ndarray, optional
+        ``(H, W)`` visibility (1 lit).
+
+    Returns
+    -------
+    ndarray
+        ``(H, W, 3)`` float32.
+
+    Examples
+    --------
+    >>> surf = np.array([[True, True, False]]); fg = np.array([[True, False, False]])
+    >>> sin_city("silhouette", surface=surf, foreground=fg)[0, :, 0].tolist()
+    [0.0, 1.0, 1.0]
+    """
+    if mode not in SIN_CITY_MODES:
+        raise ParamError(f"mode must be one of {', '.join(SIN_CITY_MODES)}, got {mode!r}")
+    surf = np.asarray(surface, bool)
+    fg = np.asarray(foreground, bool) & surf
+    bg = ~fg
+    h, w = surf.shape
+    out = np.zeros((h, w, 3), np.float32)
+    if mode in ("foreground_shaded", "shaded"):
+        if shade is None:
+            raise ParamError(f"mode {mode!r} needs the shading")
+        sh = np.clip(np.nan_to_num(np.asarray(shade, np.float32)), 0, 1)
+    if mode == "silhouette":
+        out[bg] = 1.0
+    elif mode == "inverse_silhouette":
+        out[fg] = 1.0
+    elif mode == "foreground_shaded":
+        out[fg] = sh[fg][:, None]
+    else:
+        out[surf] = sh[surf][:, None]
+        out[~surf] = np.asarray(sky, np.float32).ravel()[:3]
+    if accent is not None and accent_rgb is not None:
+        a = np.asarray(accent, bool) & surf
+        out[a] = np.asarray(accent_rgb, np.float32)[a]
+    if shadow is not None:
+        out = stylistic_shadows(out, shadow, fg, surface=surf)
+    return out
+

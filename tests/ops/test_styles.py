@@ -1,0 +1,123 @@
+"""Comic styles (seed §4.2.1): Spawn ramps, Hellboy eq 23-24, Sin City modes and stylistic shadows."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from npr_comp.errors import ParamError
+from npr_comp.ops.edges import line_coverage
+from npr_comp.ops.ramps import sample_ramp
+from npr_comp.ops.styles import (
+    SIN_CITY_MODES,
+    hatch_ramp,
+    hellboy,
+    ragged_coverage,
+    sin_city,
+    soft_cel_ramp,
+    stylistic_shadows,
+    threshold_crossings,
+)
+
+
+def test_hellboy_eq23_values():
+    i = np.array([-1.0, 0.0, 0.29, 0.3, 0.5, 0.8, 1.0, np.nan], np.float32)
+    out = hellboy(i, 0.3)
+    expect = [0, 0, 0, 0.15 ** 2 + 0.75, 0.25 ** 2 + 0.75, 0.4 ** 2 + 0.75, 1.0, 0]
+    assert np.allclose(out, expect, atol=1e-7)
+    assert out.dtype == np.float32
+
+
+def test_shadow_boundaries_eq24_sit_where_the_intensity_crosses_a():
+    i = np.tile(np.linspace(-0.2, 1.0, 13, dtype=np.float32), (4, 1))  # 0.1 per pixel
+    e = threshold_crossings(i, 0.35)
+    cols = np.flatnonzero(e.any(0))
+    assert cols.tolist() == [6]  # i = 0.4, the first lit pixel next to 0.3
+    valid = np.ones(i.shape, bool)
+    valid[:, 5] = False  # the dark neighbour is not a surface: no boundary
+    assert not threshold_crossings(i, 0.35, valid=valid).any()
+    with pytest.raises(ParamError, match=r"\(H, W\)"):
+        threshold_crossings(np.zeros(3), 0.5)
+
+
+def test_soft_cel_ramp_bands_gradients_and_pseudo_edges():
+    r = soft_cel_ramp([0.2, 0.6, 1.0], gradient=0.3, edge_width=0.02, edge_color=0.0)
+    third = 1 / 3
+    g0 = third * 0.7
+    u = np.array([[0.0, g0 - 0.001, g0 + 0.01, g0 + 0.021, third - 1e-4, third + 0.01, 0.99]], np.float32)
+    v = sample_ramp(r, u)[0, :, 0]
+    assert v[0] == pytest.approx(0.2) and v[1] == pytest.approx(0.2)  # solid part
+    assert v[2] == 0.0  # the pseudo edge
+    assert 0.2 < v[3] < 0.6 and v[4] == pytest.approx(0.6, abs=2e-3)  # the gradient to the next band
+    assert v[5] == pytest.approx(0.6) and v[6] == pytest.approx(1.0)
+    plain = soft_cel_ramp([0.2, 0.6, 1.0], gradient=0.3, pseudo_edges=False)
+    assert 0.0 not in [c[0] for c in plain.colors]
+    hard = soft_cel_ramp([0.2, 1.0], gradient=0.0)
+    assert hard.is_constant() and hard.positions == (0.0, 0.5)
+    with pytest.raises(ParamError, match="edge_width"):
+        soft_cel_ramp([0.2, 1.0], gradient=0.1, edge_width=0.2)
+
+
+def test_hatch_ramp_ink_fraction():
+    r = hatch_ramp(5, limit=0.5, width=0.02)
+    u = ((np.arange(100000) + 0.5) / 100000).astype(np.float32)[None]
+    v = sample_ramp(r, u)[0, :, 0]
+    dark = v[: 50000] == 0
+    assert dark.mean() == pytest.approx(5 * 0.02 / 0.5, abs=1e-3)
+    assert (v[50000:] == 1).all()  # no hatching above the limit
+    with pytest.raises(ParamError, match="width"):
+        hatch_ramp(5, limit=0.5, width=0.2)
+
+
+def test_ragged_coverage_plain_and_seeded():
+    e = np.zeros((40, 60), np.float32)
+    e[20, 5:55] = 1
+    assert np.allclose(ragged_coverage(e, width=3), line_coverage(e, width=3, aa="exact"))
+    a = ragged_coverage(e, width=3, jitter=0.8, seed=4)
+    assert np.array_equal(a, ragged_coverage(e, width=3, jitter=0.8, seed=4))
+    assert not np.array_equal(a, ragged_coverage(e, width=3, jitter=0.8, seed=5))
+    assert ((a >= 0) & (a <= 1)).all()
+
+
+def scene():
+    """Pixels: fg lit, fg dark, bg lit, bg dark, sky."""
+    surf = np.array([[True, True, True, True, False]])
+    fg = np.array([[True, True, False, False, False]])
+    shade = np.array([[1.0, 0.0, 1.0, 0.0, 0.0]], np.float32)
+    return surf, fg, shade
+
+
+@pytest.mark.parametrize("mode, expect", [
+    ("silhouette", [0, 0, 1, 1, 1]),
+    ("inverse_silhouette", [1, 1, 0, 0, 0]),
+    ("foreground_shaded", [1, 0, 0, 0, 0]),
+    ("shaded", [1, 0, 1, 0, 0.5]),
+])
+def test_sin_city_modes(mode, expect):
+    surf, fg, shade = scene()
+    out = sin_city(mode, surface=surf, foreground=fg, shade=shade, sky=(0.5, 0.5, 0.5))
+    assert out[0, :, 0].tolist() == expect
+    assert mode in SIN_CITY_MODES
+
+
+def test_stylistic_shadows_black_on_foreground_inverted_on_background():
+    surf, fg, shade = scene()
+    shadow = np.array([[0.0, 0.0, 0.0, 0.0, 0.0]], np.float32)
+    out = sin_city("shaded", surface=surf, foreground=fg, shade=shade, shadow=shadow, sky=(0.5, 0.5, 0.5))
+    assert out[0, :, 0].tolist() == [0, 0, 0, 1, 0.5]  # fg black; bg inverted; sky untouched
+    rgb = np.full((1, 2, 3), 0.2, np.float32)
+    half = stylistic_shadows(rgb, np.array([[0.5, 0.5]]), np.array([[True, False]]))
+    assert half[0, :, 0].tolist() == pytest.approx([0.1, 0.5])  # soft mattes blend
+    with pytest.raises(ParamError, match="needs the shading"):
+        sin_city("shaded", surface=surf, foreground=fg)
+    with pytest.raises(ParamError, match="mode must be one of"):
+        sin_city("noir", surface=surf, foreground=fg)
+
+
+def test_sin_city_accent_objects_keep_colour():
+    surf, fg, shade = scene()
+    acc = np.array([[False, False, True, False, False]])
+    col = np.zeros((1, 5, 3), np.float32)
+    col[0, 2] = (0.9, 0.1, 0.1)
+    out = sin_city("silhouette", surface=surf, foreground=fg, accent=acc, accent_rgb=col)
+    assert out[0, 2].tolist() == pytest.approx([0.9, 0.1, 0.1])
