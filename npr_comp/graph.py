@@ -182,9 +182,8 @@ class Graph:
             Path(tmp).write_text(self.dumps())
 
     def copy(self) -> "Graph":
-        g = Graph.from_dict(self.to_dict(), validate=False)
-        g.source = self.source
-        return g
+        """A deep copy (works on any document, valid or not)."""
+        return copy.deepcopy(self)
 
     # -- structure -----------------------------------------------------------
     @property
