@@ -181,6 +181,9 @@ def write_image(
     alpha = _alpha_index(a.shape[2])
     is_float = bits == 32 or ext == ".exr"
     encode = (not is_float) if srgb is None else bool(srgb)
+    if encode and bits == 8:
+        _write_oiio(path, _to_uint8_srgb(a, alpha), "uint8", alpha, True, compression)
+        return
     if encode:
         a = a.copy()
         colour = [c for c in range(a.shape[2]) if c != alpha]
@@ -200,11 +203,49 @@ def write_image(
     else:
         fmt, dtype, scale = _INT_TYPES[bits]
         data = np.rint(np.clip(np.nan_to_num(a, nan=0.0), 0.0, 1.0) * scale).astype(dtype)
+    _write_oiio(path, data, fmt, alpha, encode, compression)
+
+
+_SRGB8_STEPS = 65535
+_srgb8_lut: np.ndarray | None = None
+
+
+def _to_uint8_srgb(a: np.ndarray, alpha: int | None) -> np.ndarray:
+    """sRGB-encode and quantise to 8 bits through a 65536-entry table.
+
+    Linear values are clipped to [0, 1] (NaN -> 0) and quantised to 1/65535
+    before the table: the result is within one code value of the exact
+    encoding (and equal to it for all but values within 0.03 code values of
+    a rounding boundary), at a fraction of the cost of ``pow``.
+    """
+    global _srgb8_lut
+    if _srgb8_lut is None:
+        lin = np.arange(_SRGB8_STEPS + 1, dtype=np.float64) / _SRGB8_STEPS
+        _srgb8_lut = np.rint(np.clip(srgb_encode(lin), 0.0, 1.0) * 255.0).astype(np.uint8)
+    h, w, c = a.shape
+    out = np.empty((h, w, c), np.uint8)
+    t = np.empty((h, w), np.float32)
+    for i in range(c):
+        np.fmax(a[..., i], 0.0, out=t)  # fmax/fmin drop NaN: NaN -> 0
+        np.fmin(t, 1.0, out=t)
+        if i == alpha:
+            np.multiply(t, 255.0, out=t)
+            np.rint(t, out=t)
+            out[..., i] = t
+        else:
+            np.multiply(t, _SRGB8_STEPS, out=t)
+            np.add(t, 0.5, out=t)
+            out[..., i] = _srgb8_lut[t.astype(np.uint16)]
+    return out
+
+
+def _write_oiio(path: str, data: np.ndarray, fmt: str, alpha: int | None, encoded: bool,
+                compression: str | None) -> None:
     h, w, c = data.shape
     spec = oiio.ImageSpec(w, h, c, fmt)
     if alpha is not None:
         spec.alpha_channel = alpha
-    spec.attribute("oiio:ColorSpace", "sRGB" if encode else "linear")
+    spec.attribute("oiio:ColorSpace", "sRGB" if encoded else "linear")
     if compression:
         spec.attribute("compression", compression)
     with atomic_write(path) as tmp:

@@ -44,20 +44,55 @@ def grade(
     (the power applies to positive values only, negatives stay linear, as
     in Nuke). Per-channel values are scalars or one value per channel.
 
+    Not from the seed: a compositing utility (Nuke's Grade node) used to
+    prepare and finish the seed's looks.
+
     Parameters
     ----------
     image : ndarray
-        ``(H, W, C)`` float32.
+        ``(H, W, C)`` float32 linear image (any other float dtype is
+        converted), any number of channels ``C``.
+    blackpoint : float or sequence of float
+        Input value mapped to ``lift``: a scalar or one value per channel
+        (at least ``C`` values; extra values are ignored). Linear units.
+    whitepoint : float or sequence of float
+        Input value mapped to ``gain``; must differ from ``blackpoint`` in
+        every channel. Linear units.
+    lift : float or sequence of float
+        Output value of ``blackpoint`` (raises the blacks). Linear units.
+    gain : float or sequence of float
+        Output value of ``whitepoint`` (scales the whites). Linear units.
+    multiply : float or sequence of float
+        Extra factor on the slope ``A``.
+    offset : float or sequence of float
+        Added after the remap (linear units).
+    gamma : float or sequence of float
+        Exponent ``1 / gamma`` applied to positive values, > 0 (1: none;
+        > 1 brightens the midtones).
+    clamp : bool
+        Clip the result to [0, 1].
 
     Returns
     -------
     ndarray
-        ``(H, W, C)`` float32.
+        ``(H, W, C)`` float32; unbounded unless ``clamp`` (then in [0, 1]).
+
+    Raises
+    ------
+    ParamError
+        ``image`` not ``(H, W, C)``, ``whitepoint == blackpoint``,
+        ``gamma <= 0`` or too few per-channel values.
 
     Examples
     --------
     >>> x = np.full((1, 1, 3), 0.5, np.float32)
     >>> grade(x, gain=2.0).ravel().tolist()
+    [1.0, 1.0, 1.0]
+    >>> [round(float(v), 3) for v in grade(x, blackpoint=0.25, whitepoint=0.75, lift=(0.0, 0.1, 0.2)).ravel()]
+    [0.5, 0.55, 0.6]
+    >>> grade(np.full((1, 1, 1), 0.25, np.float32), gamma=2.0).item()   # 0.25 ** (1/2)
+    0.5
+    >>> grade(x, offset=1.0, clamp=True).ravel().tolist()
     [1.0, 1.0, 1.0]
     """
     image = np.asarray(image, np.float32)
@@ -90,27 +125,42 @@ def merge(b: np.ndarray, a: np.ndarray, *, operation: str = "over", mix: float =
     ``max``; ``mix`` A·mix + B (1 - mix). The result is blended with B by
     ``mix`` (and by ``mask`` when given), as Nuke's mix knob.
 
+    Not from the seed: the compositing operators (Porter-Duff *over* and
+    Nuke's Merge modes) that layer the seed's passes, e.g. lines over cels.
+
     Parameters
     ----------
     b, a : ndarray
-        ``(H, W, 4)`` float32, same shape.
+        ``(H, W, 4)`` float32 premultiplied linear RGBA (``b`` the
+        background B, ``a`` the foreground A), same shape; any channel
+        count works for the operations other than ``over``, which reads
+        A's alpha from channel 3.
     operation : str
         One of :data:`MERGE_OPERATIONS`.
     mix : float
-        Blend of the result with B, in [0, 1].
+        Blend of the result with B, in [0, 1] (for ``mix``: A's weight).
     mask : ndarray, optional
-        ``(H, W)`` per-pixel blend.
+        ``(H, W)`` float32 per-pixel blend, clipped to [0, 1], multiplying ``mix``.
 
     Returns
     -------
     ndarray
-        ``(H, W, 4)`` float32.
+        ``(H, W, 4)`` float32 (unclamped: ``plus`` can exceed 1).
+
+    Raises
+    ------
+    ParamError
+        Inputs of different shapes, or an unknown ``operation``.
 
     Examples
     --------
     >>> B = np.full((1, 1, 4), 0.5, np.float32); A = np.full((1, 1, 4), 0.5, np.float32)
     >>> merge(B, A, operation="multiply").ravel().tolist()
     [0.25, 0.25, 0.25, 0.25]
+    >>> merge(B, A).ravel().tolist()                # over: A + B (1 - a)
+    [0.75, 0.75, 0.75, 0.75]
+    >>> merge(B, A, operation="plus", mask=np.zeros((1, 1))).ravel().tolist()   # masked out: B
+    [0.5, 0.5, 0.5, 0.5]
     """
     a = np.asarray(a, np.float32)
     b = np.asarray(b, np.float32)
@@ -142,12 +192,58 @@ def merge(b: np.ndarray, a: np.ndarray, *, operation: str = "over", mix: float =
 
 
 def constant(shape: tuple[int, int], color: Sequence[float]) -> np.ndarray:
-    """An ``(H, W, C)`` float32 image filled with ``color`` (C = len(color))."""
+    """An ``(H, W, C)`` float32 image filled with ``color`` (``C = len(color)``).
+
+    Not from the seed: a solid-colour image (Nuke's Constant), e.g. a
+    paper or sky background.
+
+    Parameters
+    ----------
+    shape : tuple of int
+        ``(H, W)`` in pixels, each >= 0.
+    color : sequence of float
+        The value of every pixel, one number per channel (linear; e.g.
+        RGB or RGBA), ``C >= 1`` values.
+
+    Returns
+    -------
+    ndarray
+        ``(H, W, C)`` float32, a writable copy.
+
+    Examples
+    --------
+    >>> img = constant((2, 3), (0.25, 0.5, 1.0, 1.0))
+    >>> img.shape, img.dtype, img[1, 2].tolist()
+    ((2, 3, 4), dtype('float32'), [0.25, 0.5, 1.0, 1.0])
+    """
     h, w = shape
     return np.broadcast_to(np.asarray(color, np.float32), (h, w, len(color))).copy()
 
 
 def luminance(rgb: np.ndarray) -> np.ndarray:
-    """Rec. 709 luminance of ``(H, W, 3+)`` linear RGB → ``(H, W)`` float32."""
+    """Rec. 709 luminance of linear RGB: ``Y = 0.2126 R + 0.7152 G + 0.0722 B``.
+
+    Not from the seed: the standard luminance weights (ITU-R BT.709),
+    used wherever a colour must become one intensity (e.g. banding a
+    beauty pass without normals).
+
+    Parameters
+    ----------
+    rgb : ndarray
+        ``(H, W, C)`` linear colour with ``C >= 3`` (channels beyond the
+        third, such as alpha, are ignored); any leading shape ``(..., C)``
+        works. Any float dtype.
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` (the leading shape) float32; in [0, 1] for RGB in [0, 1].
+
+    Examples
+    --------
+    >>> y = luminance(np.array([[[1.0, 1.0, 1.0, 0.5], [1.0, 0.0, 0.0, 1.0]]]))
+    >>> y.shape, y.dtype, [round(float(v), 4) for v in y[0]]
+    ((1, 2), dtype('float32'), [1.0, 0.2126])
+    """
     rgb = np.asarray(rgb, np.float32)
     return (rgb[..., 0] * 0.2126 + rgb[..., 1] * 0.7152 + rgb[..., 2] * 0.0722).astype(np.float32)

@@ -42,6 +42,9 @@ AUTO_FAR = 1e9
 def parse_depth_background(background: str | float) -> str | float:
     """Validate a background policy: a name of :data:`DEPTH_BACKGROUNDS` or a threshold.
 
+    Not from the seed: renderer conventions for "no surface" in a depth
+    AOV, needed before the depth-buffer edge detection of seed §3.1.
+
     Parameters
     ----------
     background : str or float
@@ -88,19 +91,27 @@ def parse_depth_background(background: str | float) -> str | float:
 def background_mask(z: np.ndarray, *, background: str | float = "auto", far: float | None = None) -> np.ndarray:
     """Which pixels of a depth plane are background (no surface).
 
+    Not from the seed: it assumes a depth buffer with a surface at every
+    pixel (§3.1); real renderers mark the sky with 0, 1e10, +inf, NaN or
+    the far clip, which this recognises.
+
     Parameters
     ----------
     z : ndarray
-        Depth, any shape (normally ``(H, W)``), any float dtype.
+        Depth along the view axis (world units), any shape (normally
+        ``(H, W)``), any float or integer dtype (float16 and integers are
+        promoted to float32).
     background : str or float
-        Policy (see the module docstring).
+        Policy (see the module docstring): ``"auto"``, ``"zero"``,
+        ``"inf"``, ``"far"`` or a threshold > 0 (world units).
     far : float, optional
-        The threshold of the ``"far"`` policy (required by it).
+        The threshold of the ``"far"`` policy (required by it), world
+        units, finite and > 0; ignored by the other policies.
 
     Returns
     -------
     ndarray
-        bool, same shape as ``z``.
+        bool, same shape as ``z``; True on background pixels.
 
     Raises
     ------
@@ -137,20 +148,25 @@ def background_mask(z: np.ndarray, *, background: str | float = "auto", far: flo
 def canonical_depth(z: np.ndarray, *, background: str | float = "auto", far: float | None = None) -> np.ndarray:
     """A float32 copy of a depth plane with background set to +inf.
 
+    Not from the seed: one depth convention for every renderer, so the
+    edge detectors of seed §3.1 and the effects of §4.3 can test
+    ``np.isfinite(z)``.
+
     Parameters
     ----------
     z : ndarray
         Depth along the view axis (world units), any shape and float dtype
         (float16 is promoted).
     background : str or float
-        Policy (see the module docstring).
+        Policy (see the module docstring), as in :func:`background_mask`.
     far : float, optional
-        Threshold of the ``"far"`` policy.
+        Threshold of the ``"far"`` policy, world units, finite and > 0.
 
     Returns
     -------
     ndarray
-        float32, same shape; surfaces keep their depth, background is +inf.
+        float32, same shape as ``z``; surfaces keep their depth (world
+        units, > 0 under ``"auto"``), background is +inf.
 
     Examples
     --------

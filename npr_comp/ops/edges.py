@@ -227,8 +227,10 @@ def depth_edges(depth: np.ndarray, *, threshold: float = 0.05, operator: str = "
         Relative depth jump (0.05 = 5 %), > 0.
     operator : str
         One of :data:`EDGE_OPERATORS`.
-    background, far : optional
+    background : str or float
         Background policy, as in :func:`~npr_comp.ops.depth.canonical_depth`.
+    far : float, optional
+        Far distance (world units) of the ``"far"`` policy.
     perspective : bool
         Perspective camera (the ``laplacian`` operator uses inverse depth);
         False for orthographic views (depth itself is affine on planes).
@@ -343,17 +345,39 @@ def _unit_normals(normals) -> tuple[list[np.ndarray], np.ndarray | None]:
 def far_side(depth: np.ndarray, *, threshold: float = 0.05, background: str | float = "auto") -> np.ndarray:
     """Pixels on the *far* side of a depth step: a 4-neighbour is nearer by more than ``threshold`` (relative).
 
-    Background pixels next to a surface are on the far side. Used to keep
-    crease detectors off the far side of silhouettes, where the normal jumps
-    from one object to the one behind it.
+    The mirror image of :func:`depth_edges`'s ``neighbour`` rule: ``p`` is
+    marked when a 4-neighbour ``q`` has ``log z_p - log z_q > log(1 +
+    threshold)``. Background pixels next to a surface are on the far side.
+    Used to keep crease detectors (seed §3.1, Fig. 10d) off the far side of
+    silhouettes, where the normal jumps from one object to the one behind
+    it; the seed itself does not need this step.
+
+    Parameters
+    ----------
+    depth : ndarray
+        ``(H, W)`` depth along the view axis (world units), any float dtype.
+    threshold : float
+        Relative depth jump (0.05 = 5 %), > 0; the same as the
+        ``depth_threshold`` of the depth edges it accompanies.
+    background : str or float
+        Background policy, as in :func:`~npr_comp.ops.depth.canonical_depth`.
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` bool, True on the far side of each depth step.
 
     Examples
     --------
     >>> z = np.ones((1, 4), np.float32); z[0, 2:] = 3.0
     >>> far_side(z).tolist()
     [[False, False, True, False]]
+    >>> far_side(np.array([[2.0, 0.0]])).tolist()   # background (0) beside a surface
+    [[False, True]]
     """
     z = canonical_depth(_check_2d("depth", depth), background=background)
+    if not threshold > 0:  # also refuses NaN
+        raise ParamError(f"threshold must be > 0, got {threshold}")
     lim = float(math.log1p(threshold))
     with np.errstate(divide="ignore", invalid="ignore"):
         lz = cv2.log(z) if z.size > _TINY else np.log(z)
@@ -383,14 +407,15 @@ def normal_edges(normals: np.ndarray, *, threshold: float = 40.0, operator: str 
     Parameters
     ----------
     normals : ndarray or sequence of 3 ndarray
-        ``(H, W, 3)`` normals (need not be unit length), or their three
-        ``(H, W)`` planes (avoids a copy).
+        ``(H, W, 3)`` float32 normals (need not be unit length), or their
+        three ``(H, W)`` float32 planes (avoids a copy).
     threshold : float
         Crease angle in degrees, in (0, 180).
     operator : str
         One of :data:`EDGE_OPERATORS`.
     depth : ndarray, optional
-        ``(H, W)`` depth (background policy ``auto``).
+        ``(H, W)`` float depth (world units, background policy ``auto``):
+        creases on the far side of its steps are dropped (:func:`far_side`).
     depth_threshold : float
         Relative jump of a depth step, for ``depth``.
 
@@ -471,7 +496,7 @@ def id_edges(ids: np.ndarray, *, depth: np.ndarray | None = None, background: st
     ids : ndarray
         ``(H, W)`` ids (float planes holding integers are rounded; NaN is 0).
     depth : ndarray, optional
-        ``(H, W)`` depth to put the line on the nearer object.
+        ``(H, W)`` float depth (world units) to put the line on the nearer object.
     background : str or float
         Background policy of ``depth`` (see :mod:`npr_comp.ops.depth`).
 
@@ -527,7 +552,7 @@ def color_edges(rgb: np.ndarray, *, threshold: float = 0.1, operator: str = "nei
     Parameters
     ----------
     rgb : ndarray
-        ``(H, W)`` or ``(H, W, C)`` linear colour (the first 3 channels are used).
+        ``(H, W)`` or ``(H, W, C)`` float linear colour (the first 3 channels are used).
     threshold : float
         Difference in linear units (0.1 = a tenth of white), > 0.
     operator : str
@@ -592,7 +617,8 @@ def silhouette_edges(normals: np.ndarray, view: np.ndarray | Sequence[float] = (
     Parameters
     ----------
     normals : ndarray or sequence of 3 ndarray
-        ``(H, W, 3)`` camera-space normals (+z towards the viewer), or 3 planes.
+        ``(H, W, 3)`` float32 camera-space normals (+z towards the viewer), or 3
+        ``(H, W)`` float32 planes.
     view : ndarray or sequence of 3 float
         ``(H, W, 3)`` view vectors, or one vector for an orthographic view.
     threshold : float
@@ -636,15 +662,21 @@ def silhouette_edges(normals: np.ndarray, view: np.ndarray | Sequence[float] = (
 def background_adjacent(depth: np.ndarray) -> np.ndarray:
     """Surface pixels with a background 4-neighbour (the outer silhouette of every object).
 
+    Seed §3.1 (Fig. 8): the silhouette that "highlights the object from the
+    background", found from the background mask alone; used to split id
+    edges into outer outlines and inner lines. Pixels on the image border
+    do not count the outside of the frame as background.
+
     Parameters
     ----------
     depth : ndarray
-        ``(H, W)`` depth, background policy ``auto``.
+        ``(H, W)`` depth (world units), any float dtype; background
+        policy ``auto`` (0, 1e10, +inf, NaN, negative).
 
     Returns
     -------
     ndarray
-        ``(H, W)`` bool.
+        ``(H, W)`` bool, True on surface pixels next to the background.
 
     Examples
     --------
@@ -664,17 +696,20 @@ def despeckle(edges: np.ndarray, *, min_pixels: int = 6) -> np.ndarray:
     A single-pixel spike in a depth buffer (a renderer's stray sample) makes
     a ring of 4 edge pixels; real silhouettes are long connected chains.
 
+    Not from the seed: a clean-up for noisy AOVs after the edge detection
+    of seed §3.1.
+
     Parameters
     ----------
     edges : ndarray
-        ``(H, W)`` mask (>= 0.5 is an edge).
+        ``(H, W)`` mask, any float dtype (>= 0.5 is an edge; NaN is not).
     min_pixels : int
-        Smallest component kept, >= 0 (0 or 1 keeps everything).
+        Smallest component kept, in pixels, >= 0 (0 or 1 keeps everything).
 
     Returns
     -------
     ndarray
-        ``(H, W)`` bool.
+        ``(H, W)`` bool, the edge pixels of the components kept.
 
     Examples
     --------
@@ -704,12 +739,16 @@ def reduced_widths(depth: np.ndarray, width: float, *, start: float, end: float,
     full width up to ``start``, ``minimum * width`` from ``end`` on
     (background pixels, +inf, get the minimum).
 
+    Not from the seed: a Pencil+-style depth reduction of line widths
+    (seed §3.1 only notes that varying the widths of the stroke quads gives
+    other artistic effects).
+
     Parameters
     ----------
     depth : ndarray
-        ``(H, W)`` depth (world units; background policy ``auto``).
+        ``(H, W)`` float depth (world units; background policy ``auto``).
     width : float
-        Width in pixels at ``start`` and nearer.
+        Width in pixels at ``start`` and nearer, >= 0.
     start, end : float
         Depths (world units) where the reduction starts and ends; ``end > start``.
     minimum : float
@@ -718,7 +757,7 @@ def reduced_widths(depth: np.ndarray, width: float, *, start: float, end: float,
     Returns
     -------
     ndarray
-        ``(H, W)`` float32 widths in pixels.
+        ``(H, W)`` float32 widths in pixels, in ``[minimum * width, width]``.
 
     Examples
     --------
@@ -844,17 +883,21 @@ def line_coverage(edges: np.ndarray, *, width: float | np.ndarray = 1.0, aa: str
     edges) and draws round-capped polylines of the width at 4x4
     supersampling.
 
+    Not from the seed: the seed renders the §3.1 edges "with a simple black
+    line"; this turns the edge pixels into anti-aliased lines of a width.
+
     Parameters
     ----------
     edges : ndarray
-        ``(H, W)`` mask; values >= 0.5 are edge pixels (NaN is not).
+        ``(H, W)`` mask, any float dtype; values >= 0.5 are edge pixels
+        (NaN is not).
     width : float or ndarray
-        Line width in pixels (>= 0), or an ``(H, W)`` map of widths read at
-        the edge pixels (see :func:`reduced_widths`).
+        Line width in pixels (>= 0), or an ``(H, W)`` float32 map of widths
+        in pixels read at the edge pixels (see :func:`reduced_widths`).
     aa : str
         One of :data:`AA_MODES`.
     smoothing : float
-        Gaussian sigma along the chains, pixels (``smooth`` only).
+        Gaussian sigma along the chains, pixels, >= 0 (``smooth`` only).
 
     Returns
     -------
@@ -896,19 +939,23 @@ def draw_lines(rgba: np.ndarray, coverage: np.ndarray, *, color=(0.0, 0.0, 0.0, 
     ``out.a = a + c a_l (1 - a)``, with ``c`` the coverage and ``a_l`` the
     line colour's alpha (the *over* operation of a line layer).
 
+    Not from the seed: the compositing step that puts the §3.1 lines (black
+    in the seed) over the shaded image.
+
     Parameters
     ----------
     rgba : ndarray
-        ``(H, W, 4)`` float32 image.
+        ``(H, W, 4)`` float32 linear RGBA image (not modified).
     coverage : ndarray
-        ``(H, W)`` coverage in [0, 1].
+        ``(H, W)`` float32 coverage in [0, 1] (clipped; e.g. :func:`line_coverage`).
     color : sequence of 4 float
-        Line colour, linear RGBA.
+        Line colour, linear RGBA (not premultiplied), each in [0, 1].
 
     Returns
     -------
     ndarray
-        ``(H, W, 4)`` float32.
+        ``(H, W, 4)`` float32, a new array; RGB in [0, 1] for inputs in
+        [0, 1].
 
     Examples
     --------
@@ -947,7 +994,8 @@ def double_contour(edges: np.ndarray, *, white_width: float = 4.0, black_width: 
     Parameters
     ----------
     edges : ndarray
-        ``(H, W)`` edge mask (the silhouettes of the foreground objects).
+        ``(H, W)`` float32 edge mask, >= 0.5 on edges (the silhouettes of
+        the foreground objects).
     white_width, black_width : float
         Widths in pixels, >= 0.
     aa : str

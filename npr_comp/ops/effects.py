@@ -43,6 +43,22 @@ def thickness(depth: np.ndarray, back_depth: np.ndarray) -> np.ndarray:
     the axis; divide by the ray's ``|z|`` for the distance along the ray).
     Non-finite or negative values (no back face) give +inf.
 
+    Parameters
+    ----------
+    depth : ndarray
+        Depth of the nearest (front) surface, world units, any shape
+        (normally ``(H, W)``), any float dtype; background +inf.
+    back_depth : ndarray
+        Depth of the farthest back face behind it (a second depth pass with
+        front faces culled), world units, any float dtype, same shape as
+        ``depth`` (or broadcastable to it).
+
+    Returns
+    -------
+    ndarray
+        float32, the broadcast shape; thickness in world units, >= 0, or
+        +inf where there is no valid back face.
+
     Examples
     --------
     >>> thickness(np.array([2.0, 2.0, np.inf]), np.array([2.5, 1.0, np.inf])).tolist()
@@ -79,25 +95,29 @@ def liquid(
     Parameters
     ----------
     n_dot_v : ndarray
-        ``(H, W)`` ``n · v`` with ``v`` the unit vector from the point to
-        the viewpoint (per pixel). NaN counts as near-silhouette.
+        ``(H, W)`` float32 ``n · v`` in [-1, 1] with ``v`` the unit vector
+        from the point to the viewpoint (per pixel). NaN counts as
+        near-silhouette.
     mask : ndarray of bool, optional
-        Liquid pixels (others get 0 and label 0).
+        ``(H, W)`` liquid pixels (others get 0 and label 0); None: all.
     thick : ndarray, optional
-        ``(H, W)`` thickness (:func:`thickness`); None: no thin regions.
+        ``(H, W)`` float32 thickness in world units (:func:`thickness`);
+        None: no thin regions.
     silhouette_threshold : float
-        ``t``.
+        ``t`` of eq 25, in [0, 1] (``n·v < t`` is near the silhouette).
     thin_threshold : float
-        Thickness below which a pixel is thin (same units as ``thick``).
-    body, near_silhouette, thin : RGB
-        The three tones.
+        Thickness below which a pixel is thin (same units as ``thick``),
+        >= 0; 0: no thin regions.
+    body, near_silhouette, thin : sequence of 3 float
+        The three tones, linear RGB (``C_body``, ``C_near_silhouette`` and
+        ``C_thin``).
     priority : str
-        ``silhouette`` or ``thin``.
+        ``silhouette`` or ``thin``: which colour wins where both apply.
 
     Returns
     -------
     rgb : ndarray
-        ``(H, W, 3)`` float32.
+        ``(H, W, 3)`` float32 tone of each pixel (0 outside ``mask``).
     label : ndarray
         ``(H, W)`` uint8: 0 not liquid, 1 body, 2 near silhouette, 3 thin.
 
@@ -106,6 +126,9 @@ def liquid(
     >>> rgb, lab = liquid(np.array([[0.9, 0.1]]), silhouette_threshold=0.35)
     >>> lab.tolist()
     [[1, 2]]
+    >>> rgb, lab = liquid(np.array([[0.9, 0.9]]), thick=np.array([[1.0, 0.05]]), thin_threshold=0.1)
+    >>> lab.tolist(), [round(float(v), 2) for v in rgb[0, 1]]   # the second pixel is thin: C_thin
+    ([[1, 3]], [0.65, 0.85, 1.0])
     """
     nv = np.asarray(n_dot_v, np.float32)
     if nv.ndim != 2:
@@ -151,18 +174,23 @@ def pack_billboard(normals: np.ndarray, d: np.ndarray, color: np.ndarray, alpha:
     Parameters
     ----------
     normals : ndarray
-        ``(..., 3)`` unit camera-space normals.
+        ``(..., 3)`` float unit camera-space normals (components in [-1, 1]).
     d : ndarray
-        ``(...)`` signed depth offset in [-0.5, 0.5] (towards the camera positive).
+        ``(...)`` float signed depth offset in [-0.5, 0.5], in units of the
+        particle's diameter (towards the camera positive).
     color : ndarray
-        ``(..., 3)`` diffuse colour in [0, 1].
+        ``(..., 3)`` float diffuse colour in [0, 1].
     alpha : ndarray
-        ``(...)`` coverage in [0, 1].
+        ``(...)`` float coverage in [0, 1].
+    bits : int
+        Quantization per channel: 8 (RGBA8 textures, as in the paper), 16,
+        or 0 (no quantization, float values).
 
     Returns
     -------
     nd, ca : ndarray
-        ``(..., 4)`` float32 in [0, 1] each.
+        ``(..., 4)`` float32 in [0, 1] each: normal + depth (eq 26) and
+        colour + alpha (eq 27), multiples of ``1 / (2**bits - 1)``.
 
     Examples
     --------
@@ -187,6 +215,26 @@ def unpack_billboard(nd: np.ndarray, ca: np.ndarray) -> tuple[np.ndarray, np.nda
     """Decode the two packed textures (§4.3.2, eq 26-27): normals (renormalised), d, colour, coverage.
 
     Zero-length decoded normals become ``(0, 0, 1)`` (facing the viewer).
+
+    Parameters
+    ----------
+    nd : ndarray
+        ``(..., 4)`` float packed normal and depth texture (eq 26), values
+        in [0, 1] (e.g. texels sampled from :func:`pack_billboard`'s output).
+    ca : ndarray
+        ``(..., 4)`` float packed colour and alpha texture (eq 27), same
+        leading shape.
+
+    Returns
+    -------
+    normals : ndarray
+        ``(..., 3)`` float32 unit normals, ``2 rgb - 1`` renormalised.
+    d : ndarray
+        ``(...)`` float32 depth offset ``a - 0.5``, in [-0.5, 0.5].
+    color : ndarray
+        ``(..., 3)`` float32 colour (a copy of ``ca``'s RGB).
+    alpha : ndarray
+        ``(...)`` float32 coverage (a copy of ``ca``'s A).
 
     Examples
     --------
@@ -230,12 +278,24 @@ def puff_textures(size: int = 64, variations: int = 4, *, seed: int = 0, lobes: 
     outline : float
         Outline ring width as a fraction of the texture width.
     bits : int
-        Quantization of the packed textures (8: as the paper's RGBA8).
+        Quantization of the packed textures (8: as the paper's RGBA8, 16,
+        or 0 for floats).
 
     Returns
     -------
     nd, ca : ndarray
-        ``(variations, size, size, 4)`` float32 packed textures.
+        ``(variations, size, size, 4)`` float32 packed textures in [0, 1]
+        (eq 26 and eq 27). With ``bits=8`` the ring's ``d = 0`` is stored
+        as ``128/255`` and decodes to ``d ≈ 0.002``.
+
+    Examples
+    --------
+    >>> nd, ca = puff_textures(16, 2, seed=0)
+    >>> n, d, c, a = unpack_billboard(nd, ca)
+    >>> nd.shape, float(d.max()), bool(((a == 1) & (c[..., 0] == 0)).any())   # top d = 0.5, black ring
+    ((2, 16, 16, 4), 0.5, True)
+    >>> bool(np.array_equal(nd, puff_textures(16, 2, seed=0)[0]))
+    True
     """
     if size < 8 or variations < 1 or lobes < 1:
         raise ParamError(f"size >= 8, variations >= 1 and lobes >= 1 expected, got {size}, {variations}, {lobes}")
@@ -294,17 +354,50 @@ def smoke_particles(
     Positions come from ``seed`` only, so frames show the same particles
     moving: each rises by ``rise`` world units per frame (with jitter) and
     sways sideways by ``drift``; results depend only on (seed, frame, params).
+    The seed simulates its particles; this seeded cluster stands in for
+    that simulation.
+
+    Parameters
+    ----------
+    count : int
+        Number of particles ``N``, >= 0.
+    seed : int
+        Random seed (non-negative); the same seed gives the same particles.
+    frame : float
+        Frame number (may be fractional): the time of the drift.
+    center : sequence of 3 float
+        Centre of the cluster, camera space, world units (``z < 0`` is in
+        front of the camera).
+    spread : sequence of 3 float
+        Size of the cluster per axis, world units: the offsets are normal
+        with a standard deviation of ``spread / 2``.
+    radius : float
+        Mean particle radius, world units, > 0.
+    radius_jitter : float
+        Relative radius variation: radii are uniform in
+        ``radius (1 ± radius_jitter)``, in [0, 1).
+    rise : float
+        Mean upward speed, world units per frame (each particle 0.6-1.4 times it).
+    drift : float
+        Sideways sway: ``x += 3 drift sin(0.35 frame + φ)``, world units.
+    variations : int
+        Number of puff textures to choose from, >= 1.
 
     Returns
     -------
     dict
-        ``centers`` ``(N, 3)`` float64, ``radii`` ``(N,)``, ``variation`` ``(N,)`` int.
+        ``centers`` ``(N, 3)`` float64 camera-space positions (world units),
+        ``radii`` ``(N,)`` float64 (world units), ``variation`` ``(N,)``
+        int64 texture index in ``[0, variations)``.
 
     Examples
     --------
     >>> p = smoke_particles(3, seed=1)
     >>> p["centers"].shape, p["radii"].shape, bool(np.all(p["variation"] < 4))
     ((3, 3), (3,), True)
+    >>> move = smoke_particles(3, seed=1, frame=10)["centers"] - p["centers"]
+    >>> bool(np.all(move[:, 1] > 0)), bool(np.all(move[:, 2] == 0))   # rises, stays at its depth
+    (True, True)
     """
     if count < 0:
         raise ParamError(f"count must be >= 0, got {count}")
@@ -348,21 +441,29 @@ def render_nailboards(
     Parameters
     ----------
     nd, ca : ndarray
-        ``(V, S, S, 4)`` packed textures (eq 26-27).
+        ``(V, S, S, 4)`` float32 packed textures (eq 26-27) in [0, 1], e.g.
+        from :func:`puff_textures`; one ``(S, S, 4)`` texture is accepted too.
     centers_px : ndarray
-        ``(N, 2)`` billboard centres, ``(col, row)`` pixel coordinates.
+        ``(N, 2)`` float billboard centres, ``(col, row)`` pixel coordinates
+        (pixel centres at integers).
     radii_px : ndarray
-        ``(N,)`` half-sizes in pixels.
+        ``(N,)`` float half-sizes in pixels (billboards under 0.25 px are skipped).
     depths : ndarray
-        ``(N,)`` depth of each billboard's plane (positive, along the view axis).
+        ``(N,)`` float depth of each billboard's plane (world units,
+        positive, along the view axis; others are skipped).
     radii_world : ndarray
-        ``(N,)`` radii in world units (the depth offset's scale).
+        ``(N,)`` float radii in world units (the depth offset's scale).
     variation : ndarray
-        ``(N,)`` texture index per particle.
+        ``(N,)`` int texture index per particle (taken modulo ``V``).
     shape : tuple
-        ``(H, W)``.
+        ``(H, W)`` of the frame, pixels.
     scene_depth : ndarray, optional
-        ``(H, W)`` depth of the scene (background +inf): it occludes the smoke.
+        ``(H, W)`` float depth of the scene, world units (background +inf,
+        NaN counts as +inf): it occludes the smoke.
+    depth_scale : float
+        Multiplier of the nailboard offset, >= 0: a fragment's depth is
+        ``depth - d · 2 · radius_world · depth_scale`` (1: the puff is as
+        deep as it is wide; 0: flat billboards).
     crop : bool
         Return the buffers of the billboards' bounding box only, with
         ``box = (row0, row1, col0, col1)`` (saves memory on large frames).
@@ -370,8 +471,24 @@ def render_nailboards(
     Returns
     -------
     dict
-        ``normal`` ``(H, W, 3)``, ``color`` ``(H, W, 3)``, ``coverage``
-        ``(H, W)`` (0/1), ``depth`` ``(H, W)`` (+inf where no smoke) float32.
+        ``normal`` ``(H, W, 3)`` float32 unit normals (0 where no smoke),
+        ``color`` ``(H, W, 3)`` float32, ``coverage`` ``(H, W)`` float32
+        (0/1), ``depth`` ``(H, W)`` float32 world units (+inf where no
+        smoke); with ``crop`` the arrays cover the box only and ``box`` is added.
+
+    Examples
+    --------
+    >>> nd, ca = pack_billboard(np.broadcast_to(np.array([0, 0, 1.0]), (4, 4, 3)), np.full((4, 4), 0.25),
+    ...                         np.ones((4, 4, 3)), np.ones((4, 4)), bits=0)   # a flat square, d = 0.25
+    >>> kw = dict(centers_px=[[2.0, 2.0]], radii_px=[2.0], depths=[5.0], radii_world=[1.0], variation=[0],
+    ...           shape=(5, 5))
+    >>> g = render_nailboards(nd, ca, **kw)
+    >>> float(g["depth"][2, 2]), g["normal"][2, 2].tolist()   # 5 - 0.25 * 2 * 1
+    (4.5, [0.0, 0.0, 1.0])
+    >>> scene = np.full((5, 5), np.inf, np.float32); scene[:, :2] = 1.0   # a wall in front, on the left
+    >>> g = render_nailboards(nd, ca, scene_depth=scene, depth_scale=2.0, **kw)
+    >>> g["coverage"][2].tolist(), g["depth"][2].tolist()
+    ([0.0, 0.0, 1.0, 1.0, 1.0], [inf, inf, 4.0, 4.0, 4.5])
     """
     nd = np.asarray(nd, np.float32)
     ca = np.asarray(ca, np.float32)
@@ -494,23 +611,31 @@ def shade_smoke(
     Parameters
     ----------
     normal, color : ndarray
-        ``(H, W, 3)`` G-buffer from :func:`render_nailboards`.
+        ``(H, W, 3)`` float32 G-buffer from :func:`render_nailboards`:
+        unit camera-space normals and diffuse colour in [0, 1].
     coverage : ndarray
-        ``(H, W)`` in [0, 1].
+        ``(H, W)`` float32 in [0, 1] (pixels with 0 are not shaded).
     light : sequence of 3 float
-        Towards the light, camera space.
+        Towards the light, camera space (normalised here).
     ramp : Ramp, JSON or preset
-        ``q``.
+        ``q``, the quantization ramp over ``max(0, N·L)`` in [0, 1]
+        (:func:`~npr_comp.ops.ramps.parse_ramp`).
     ambient : ndarray or RGB
-        ``K_a``: ``(H, W, 3)`` (e.g. :func:`gradient_fill`), anything that
-        broadcasts to it (``(H, 1, 3)``: a vertical gradient), or a constant.
-    light_color : RGB
-        ``K_L``.
+        ``K_a``: ``(H, W, 3)`` float32 (e.g. :func:`gradient_fill`), anything
+        that broadcasts to it (``(H, 1, 3)``: a vertical gradient), or a
+        constant linear RGB.
+    light_color : sequence of 3 float
+        ``K_L``, linear RGB.
+    ambient_mode : str
+        One of :data:`AMBIENT_MODES`: ``modulate`` (``C (K_a + K_L q)``,
+        keeps the outline rings black) or ``add`` (eq 28 as printed,
+        ``K_a + C K_L q``).
 
     Returns
     -------
     ndarray
-        ``(H, W, 4)`` float32 premultiplied.
+        ``(H, W, 4)`` float32 premultiplied RGBA (RGB times coverage;
+        alpha = coverage, eq 29); 0 where the coverage is 0.
 
     Examples
     --------
@@ -519,6 +644,9 @@ def shade_smoke(
     ...                   ramp=[[0, 0.2], [0.5, 1.0]], ambient=(0.1, 0.1, 0.1), ambient_mode="add")
     >>> [round(float(x), 4) for x in out[0, 0]]
     [1.1, 1.1, 1.1, 1.0]
+    >>> black = np.zeros((1, 1, 3), np.float32)   # an outline ring texel: C = 0
+    >>> shade_smoke(n, black, np.ones((1, 1)), light=(0, 0, 1), ambient=(0.1, 0.1, 0.1))[0, 0].tolist()
+    [0.0, 0.0, 0.0, 1.0]
     """
     if ambient_mode not in AMBIENT_MODES:
         raise ParamError(f"ambient_mode must be one of {', '.join(AMBIENT_MODES)}, got {ambient_mode!r}")

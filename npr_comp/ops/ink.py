@@ -269,13 +269,14 @@ def ink_texture_lookup(texture: np.ndarray, coord: np.ndarray, *, footprint: np.
     Parameters
     ----------
     texture : ndarray
-        ``(n,)`` texels, n ≥ 2.
+        ``(n,)`` float texels (finite), n ≥ 2.
     coord : ndarray
-        ``(H, W)`` coordinates (NaN → ``lo``).
+        ``(H, W)`` float32 coordinates (any shape works; NaN → ``lo``).
     footprint : ndarray or float, optional
-        Filter width in coordinate units, ≥ 0.
+        Filter width in coordinate units, ≥ 0: a scalar or an array of the
+        shape of ``coord`` (per pixel). None: bilinear lookup.
     lo, hi : float
-        The coordinate range the texture spans.
+        The coordinate range the texture spans, ``hi > lo``.
 
     Returns
     -------
@@ -342,11 +343,13 @@ def ink_diffuse(normals: np.ndarray, light: Sequence[float], *, ids: np.ndarray 
     Parameters
     ----------
     normals : ndarray or sequence of 3 ndarray
-        ``(H, W, 3)`` unit normals, or their three ``(H, W)`` planes (NaN → unlit).
+        ``(H, W, 3)`` float32 unit normals, or their three ``(H, W)`` float32
+        planes (NaN → unlit).
     light : sequence of 3 float
         Direction towards the light, in the normals' space (normalised here).
     ids : ndarray, optional
-        ``(H, W)`` object ids (needed with ``lights_by_id``).
+        ``(H, W)`` object ids, integers or floats holding integers (rounded;
+        NaN is 0); needed with ``lights_by_id``.
     lights_by_id : mapping of int to 3 floats, optional
         Per-object light directions.
 
@@ -392,13 +395,16 @@ def ink_interior(diffuse: np.ndarray, *, texture: np.ndarray | None = None, cove
     Parameters
     ----------
     diffuse : ndarray
-        ``(H, W)`` diffuse values in [0, 1] (:func:`ink_diffuse`).
+        ``(H, W)`` float32 diffuse values in [0, 1] (:func:`ink_diffuse`).
     texture : ndarray, optional
-        ``(n,)`` shading texture; default :func:`ink_shading_texture` with
-        ``texture_params`` (``size``, ``thresholds``, ``levels``, ``blur``).
+        ``(n,)`` float32 shading texture over [0, 1], values in [0, 1];
+        default :func:`ink_shading_texture` with ``texture_params``.
     coverage : ndarray, optional
-        ``(H, W)`` object coverage in [0, 1] (alpha, or 0 on the background):
-        the ink is scaled by it, so the background stays white.
+        ``(H, W)`` float32 object coverage in [0, 1] (alpha, or 0 on the
+        background): the ink is scaled by it, so the background stays white.
+    **texture_params : dict
+        Keyword arguments of :func:`ink_shading_texture` (``size``,
+        ``thresholds``, ``levels``, ``blur``), used when ``texture`` is None.
 
     Returns
     -------
@@ -496,6 +502,9 @@ def _footprint(e: np.ndarray, valid: np.ndarray) -> np.ndarray:
 def ink_view_gradient(view) -> np.ndarray:
     """How much the view vector turns from a pixel to its neighbours: ``|ΔV|`` summed over x and y.
 
+    Not from the seed: a helper of the ``max_width`` extension of the §4.2
+    V·N silhouettes (eq 22).
+
     ``|Δ(V·N)| <= |ΔV|`` on a plane (constant N), so the part of the
     screen-space change of ``V·N`` that exceeds this comes from the normals
     turning: what tells a contour from a flat surface seen at a grazing
@@ -505,17 +514,21 @@ def ink_view_gradient(view) -> np.ndarray:
     Parameters
     ----------
     view : ndarray or sequence of 3 ndarray
-        ``(H, W, 3)`` unit view vectors, or their three planes.
+        ``(H, W, 3)`` float32 unit view vectors, or their three ``(H, W)`` planes.
 
     Returns
     -------
     ndarray
-        ``(H, W)`` float32, radians per pixel (approximately).
+        ``(H, W)`` float32, >= 0, radians per pixel (approximately); the
+        last row/column repeat the difference before them.
 
     Examples
     --------
     >>> ink_view_gradient(np.dstack([np.zeros((2, 2)), np.zeros((2, 2)), np.ones((2, 2))])).tolist()
     [[0.0, 0.0], [0.0, 0.0]]
+    >>> v = np.zeros((1, 3, 3), np.float32); v[0, :, 0] = (0.0, 0.6, 0.6); v[0, :, 2] = (1.0, 0.8, 0.8)
+    >>> [round(float(x), 4) for x in ink_view_gradient(v)[0]]   # |(0.6, 0, -0.2)| between the first two
+    [0.6325, 0.0, 0.0]
     """
     vs = _planes3("view", view)
     h, w = vs[0].shape
@@ -548,16 +561,18 @@ def ink_silhouettes(normals, view=None, *, threshold: float = 0.3, texture: np.n
     Parameters
     ----------
     normals : ndarray or sequence of 3 ndarray
-        ``(H, W, 3)`` camera-space normals (or their three planes), unit
-        length unless ``valid`` is None (then they are normalised; those
+        ``(H, W, 3)`` float32 camera-space normals (or their three ``(H, W)``
+        float32 planes), unit length unless ``valid`` is None (then they are normalised; those
         shorter than 0.5 or NaN are background).
     view : ndarray or sequence of 3 ndarray, optional
-        ``(H, W, 3)`` unit vectors towards the eye (see
-        :func:`npr_comp.camera.view_vectors`); default orthographic ``(0, 0, 1)``.
+        ``(H, W, 3)`` float32 unit vectors towards the eye, or their three
+        planes (see :func:`npr_comp.camera.view_vectors`); default
+        orthographic ``(0, 0, 1)``.
     threshold, tone, softness : float
         For the default texture (:func:`ink_edge_texture`).
     texture : ndarray, optional
-        A custom edge texture over ``V·N`` in [0, 1].
+        ``(n,)`` float32 custom edge texture over ``V·N`` in [0, 1]
+        (values in [0, 1], 1 = paper); replaces the default one.
     antialias : bool
         Footprint-filtered lookup (else bilinear).
     valid : ndarray of bool, optional
@@ -570,7 +585,8 @@ def ink_silhouettes(normals, view=None, *, threshold: float = 0.3, texture: np.n
         grazing angle (a ground plane) has ``V·N <= threshold`` everywhere
         but no contour, and stays paper. 0: off, the seed's pure threshold.
     view_gradient : ndarray, optional
-        :func:`ink_view_gradient` of ``view`` (computed when needed and not given).
+        ``(H, W)`` float32 :func:`ink_view_gradient` of ``view`` (computed
+        when needed and not given).
 
     Returns
     -------
@@ -659,6 +675,9 @@ def ink_edge_lines(*, depth: np.ndarray | None = None, ids: np.ndarray | None = 
                    depth_background: str = "auto", id_exclude: np.ndarray | None = None) -> np.ndarray:
     """Fallback silhouettes from depth and id discontinuities, as a silhouette image.
 
+    Not from the seed: §4.2 finds silhouettes with ``V·N`` (eq 21-22); this
+    substitute uses the image-space edges of seed §3.1 instead.
+
     For inputs where ``V·N`` is not available (no camera metadata, or
     world-space normals without a camera, e.g. Blender's Normal pass):
     :func:`~npr_comp.ops.edges.depth_edges` and
@@ -669,13 +688,13 @@ def ink_edge_lines(*, depth: np.ndarray | None = None, ids: np.ndarray | None = 
     Parameters
     ----------
     depth : ndarray, optional
-        ``(H, W)`` depth.
+        ``(H, W)`` float depth along the view axis (world units).
     ids : ndarray, optional
-        ``(H, W)`` object ids.
+        ``(H, W)`` object ids (integers, or floats holding integers).
     depth_threshold : float
-        Relative depth jump that makes an edge, > 0.
+        Relative depth jump that makes an edge (0.05 = 5 %), > 0.
     width : float
-        Line width, pixels.
+        Line width, pixels, >= 0.
     tone : float
         Line value, in [0, 1].
     depth_background : str
@@ -742,7 +761,7 @@ def ink_smooth(silhouettes: np.ndarray, *, box: int = 3, sigma: float = 1.0, str
     Parameters
     ----------
     silhouettes : ndarray
-        ``(H, W)`` values (1 = paper; NaN counts as paper).
+        ``(H, W)`` float32 values in [0, 1] (1 = paper; NaN counts as paper).
     box : int
         Box filter size, pixels (1: none), in [1, 1023].
     sigma : float
@@ -804,9 +823,9 @@ def ink_bleed(ink: np.ndarray, fibres: np.ndarray | None = None, *, strength: fl
     Parameters
     ----------
     ink : ndarray
-        ``(H, W)`` ink amount in [0, 1] (1 - value); NaN counts as no ink.
+        ``(H, W)`` float32 ink amount in [0, 1] (1 - value); NaN counts as no ink.
     fibres : ndarray, optional
-        ``(H, W)`` fibre density in [0, 1] (``xuan_paper(..., return_fibres=True)``);
+        ``(H, W)`` float32 fibre density in [0, 1] (``xuan_paper(..., return_fibres=True)``);
         None: uniform absorbency 1 (an isotropic bleed).
     strength : float
         In [0, 10]; 0 returns the ink unchanged.
@@ -902,9 +921,10 @@ def ink_composite(value: np.ndarray, paper: np.ndarray | None = None, *,
     Parameters
     ----------
     value : ndarray
-        ``(H, W)`` ink values (NaN → 1).
+        ``(H, W)`` float32 ink values in [0, 1] (1 = no ink; clipped, NaN → 1).
     paper : ndarray, optional
-        ``(H, W)`` or ``(H, W, 3)`` paper (grey or colour; NaN → 1); None: white.
+        ``(H, W)`` or ``(H, W, 3)`` float32 paper in [0, 1] (grey or colour;
+        clipped, NaN → 1); None: white.
     ink_color : float or 3 floats
         Colour of full ink, linear.
     paper_tint : float or 3 floats
@@ -942,6 +962,9 @@ def ink_paper_terms(paper: np.ndarray | None, shape: Sequence[int], *,
                     paper_tint: float | Sequence[float] = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """Precomputed factors of :func:`ink_composite`: ``rgb = A + v B``.
 
+    The composition of seed §4.2 pass 3 (Fig. 40), factored so that the
+    paper's part is computed once.
+
     ``A = ink × paper × tint`` and ``B = (1 - ink) × paper × tint``: what a
     sequence with a fixed paper can compute once, leaving two operations a
     channel per frame (pass them to :func:`ink_wash` as ``paper_terms``).
@@ -949,7 +972,8 @@ def ink_paper_terms(paper: np.ndarray | None, shape: Sequence[int], *,
     Parameters
     ----------
     paper : ndarray or None
-        ``(H, W)`` or ``(H, W, 3)`` paper in [0, 1] (clipped; NaN → 1), or None (white).
+        ``(H, W)`` or ``(H, W, 3)`` float32 paper in [0, 1] (clipped; NaN → 1),
+        or None (white).
     shape : (int, int)
         ``(H, W)``.
     ink_color, paper_tint : float or 3 floats
@@ -1041,49 +1065,90 @@ def ink_wash(
     Parameters
     ----------
     normals : ndarray or sequence of 3 ndarray
-        ``(H, W, 3)`` normals or their three planes (camera space for the
-        V·N silhouettes; any space matching ``light`` for the fallback).
+        ``(H, W, 3)`` float32 normals or their three ``(H, W)`` float32
+        planes (camera space for the V·N silhouettes; any space matching ``light`` for the fallback).
         Normalised here; those shorter than 0.5 (or NaN) mark background.
     light : sequence of 3 float
         Direction towards the light, in the normals' space.
     view : ndarray or sequence of 3 ndarray, optional
-        ``(H, W, 3)`` unit vectors towards the eye; None: orthographic.
+        ``(H, W, 3)`` float32 unit vectors towards the eye (or three planes);
+        None: orthographic.
     use_view_normal : bool
         V·N silhouettes (else depth/id lines only: needs ``depth`` or ``ids``).
     depth : ndarray, optional
-        ``(H, W)`` depth; background per ``depth_background``
-        (:func:`~npr_comp.ops.depth.canonical_depth`; ``inf`` when it is canonical already).
+        ``(H, W)`` float depth along the view axis (world units); pixels
+        that are background under ``depth_background`` get no ink.
+    depth_background : str or float
+        Background policy of ``depth``
+        (:func:`~npr_comp.ops.depth.canonical_depth`): ``auto``, ``zero``,
+        a threshold (world units), or ``inf`` when the depth is canonical
+        already (background +inf; no copy). ``far`` cannot be used here,
+        as no far distance is passed on.
     ids : ndarray, optional
-        ``(H, W)`` object ids.
+        ``(H, W)`` object ids (integers, or floats holding integers).
     coverage : ndarray, optional
-        ``(H, W)`` object coverage (alpha) in [0, 1].
+        ``(H, W)`` float32 object coverage (alpha) in [0, 1].
     bare : ndarray of bool, optional
         ``(H, W)`` pixels left as bare paper: no interior ink and no V·N
         silhouettes (e.g. a ground plane); boundary lines still apply.
     paper : ndarray, optional
-        ``(H, W)`` or ``(H, W, 3)`` paper, frame-sized (see
+        ``(H, W)`` or ``(H, W, 3)`` float32 paper in [0, 1], frame-sized (see
         :func:`~npr_comp.ops.paper.paper_fit`); None: white.
     fibres : ndarray, optional
-        ``(H, W)`` fibre density for the bleeding.
-    lights_by_id, thresholds, levels, texture_size, shade_blur
-        Interior shading (:func:`ink_diffuse`, :func:`ink_shading_texture`).
-    silhouette_threshold, line_tone, line_softness, antialias, max_line_width, view_gradient
-        V·N silhouettes (:func:`ink_silhouettes`: threshold, tone, softness,
-        antialias, max_width in pixels, view_gradient).
+        ``(H, W)`` float32 fibre density in [0, 1] for the bleeding.
+    lights_by_id : mapping of int to 3 floats, optional
+        Per-object light directions (:func:`ink_diffuse`; needs ``ids``).
+    thresholds : sequence of float
+        Increasing interval bounds of eq 19 on the diffuse value, in [0, 1]
+        (:func:`ink_quantize`).
+    levels : sequence of float
+        ``len(thresholds) + 1`` ink values of eq 19, in [0, 1] (1 = no ink).
+    texture_size : int
+        Texels of the shading texture, in [2, 65536].
+    shade_blur : float
+        σ of the eq 20 Gaussian blur of the shading texture, in diffuse
+        units, in [0, 1] (0: hard steps).
+    silhouette_threshold : float
+        The ``V·N`` threshold of eq 22, in [0, 1] (:func:`ink_silhouettes`).
+    line_tone : float
+        Value of the lines (0 = full ink), in [0, 1]; V·N and boundary lines.
+    line_softness : float
+        Width in ``V·N`` units of the fade at the silhouettes' edge, in [0, 1].
+    antialias : bool
+        Footprint-filtered V·N lookup (else bilinear).
+    max_line_width : float
+        Keep V·N silhouette pixels within this many pixels of a contour,
+        >= 0 (0: off, the seed's pure threshold); see :func:`ink_silhouettes`.
+    view_gradient : ndarray, optional
+        ``(H, W)`` float32 :func:`ink_view_gradient` of ``view`` (computed when needed).
     boundary : str
         ``none``, ``depth`` or ``depth+id``: boundary lines added to the V·N
         silhouettes (which miss the outlines of flat faces).
-    depth_threshold, line_width
-        Boundary / fallback lines (:func:`ink_edge_lines`), pixels.
-    box, line_blur, line_strength
-        :func:`ink_smooth` (pixels, pixels, factor).
-    bleed, bleed_radius, bleed_fibres
-        :func:`ink_bleed` strength (0: off), radius (pixels), fibre weight.
-    ink_color, paper_tint
-        :func:`ink_composite`.
+    depth_threshold : float
+        Relative depth jump of the boundary / fallback lines
+        (:func:`ink_edge_lines`), > 0.
+    line_width : float
+        Width of the boundary / fallback lines, pixels, >= 0.
+    box : int
+        Box filter of :func:`ink_smooth`, pixels, in [1, 1023] (1: none).
+    line_blur : float
+        Gaussian σ of :func:`ink_smooth`, pixels, in [0, 1000] (0: none).
+    line_strength : float
+        Ink multiplier after smoothing, in [0, 100].
+    bleed : float
+        :func:`ink_bleed` strength, in [0, 10] (0: off).
+    bleed_radius : float
+        Reach of the bleeding, pixels, in (0, 1000].
+    bleed_fibres : float
+        How much the fibres modulate the absorbency, in [0, 1].
+    ink_color : float or 3 floats
+        Colour of full ink, linear, in [0, 1] (:func:`ink_composite`).
+    paper_tint : float or 3 floats
+        Multiplier of the paper, linear, in [0, 1].
     paper_terms : (ndarray, ndarray), optional
-        :func:`ink_paper_terms` computed once for a fixed paper; replaces
-        ``paper``, ``ink_color`` and ``paper_tint``.
+        The two ``(H, W, 3)`` float32 arrays of :func:`ink_paper_terms`,
+        computed once for a fixed paper; replaces ``paper``, ``ink_color``
+        and ``paper_tint``.
     out : ndarray, optional
         ``(H, W, C >= 3)`` float32 array to write the RGB into (e.g. a
         channel-planar RGBA buffer); returned.
@@ -1102,9 +1167,10 @@ def ink_wash(
 
     Examples
     --------
-    >>> n = np.zeros((8, 8, 3), np.float32); n[..., 2] = 1
-    >>> ink_wash(n, (0, 0, 1), boundary="none").shape
-    (8, 8, 3)
+    >>> n = np.zeros((8, 8, 3), np.float32); n[:, :4, 2] = 1   # a surface facing the light; no normals: paper
+    >>> out = ink_wash(n, (0, 0, 1), boundary="none")
+    >>> out.shape, [round(float(v), 4) for v in out[4, [1, 6], 0]]   # eq 19: C = 1 -> 0.1; 0.015 + 0.985 * 0.1
+    ((8, 8, 3), [0.1135, 1.0])
     """
     nx, ny, nz = _planes3("normals", normals)
     if boundary not in SILHOUETTE_BOUNDARIES:

@@ -236,12 +236,16 @@ def xuan_paper(
 def paper_fit(paper: np.ndarray, shape: Sequence[int], *, mode: str = "tile") -> np.ndarray:
     """Bring a paper texture to the frame size: repeat it (``tile``) or resize it (``stretch``).
 
+    Not from the seed: it fits the background texture of seed §4.2
+    (Fig. 40, the Xuan paper; or any scanned paper) to the frame before the
+    composition.
+
     Parameters
     ----------
     paper : ndarray
-        ``(h, w)`` or ``(h, w, C)`` texture.
+        ``(h, w)`` or ``(h, w, C)`` texture, any float dtype (converted to float32).
     shape : (int, int)
-        ``(H, W)`` wanted.
+        ``(H, W)`` wanted, pixels, each in [1, 65536].
     mode : str
         ``"tile"``: repeat from the top-left corner (seamless for
         :func:`xuan_paper`, which is periodic); ``"stretch"``: resize

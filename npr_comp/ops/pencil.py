@@ -75,16 +75,18 @@ def accumulate_stroke(c_t: np.ndarray, c_s: np.ndarray, *, alpha_b: float = 0.35
     Parameters
     ----------
     c_t : ndarray
-        Current texture colour in [0, 1].
+        Current texture colour in [0, 1], any shape (a texture ``(S, S)``,
+        or a scalar), any float dtype.
     c_s : ndarray
-        Stroke colour in [0, 1] (1 where there is no stroke).
+        Stroke colour in [0, 1] (1 where there is no stroke), float,
+        broadcastable to ``c_t``'s shape.
     alpha_b : float
         ``α_b``, in [0, 1].
 
     Returns
     -------
     ndarray
-        float32, same shape.
+        float32, the broadcast shape of ``c_t`` and ``c_s``, in [0, 1].
 
     Examples
     --------
@@ -254,7 +256,7 @@ def pencil_levels(tone: np.ndarray, levels: int, *, sqrt_adjust: bool = True,
     Parameters
     ----------
     tone : ndarray
-        ``(H, W)`` decision parameter.
+        ``(H, W)`` float32 decision parameter in [0, 1] (any shape works).
     levels : int
         Number of levels (>= 2).
     sqrt_adjust : bool
@@ -305,7 +307,7 @@ def hatch_angles(normals: np.ndarray | None, shape: Sequence[int] | None = None,
     Parameters
     ----------
     normals : ndarray or None
-        ``(H, W, 3)`` camera-space normals (x right, y up); None for ``screen``.
+        ``(H, W, 3)`` float32 camera-space normals (x right, y up); None for ``screen``.
     shape : tuple of int, optional
         ``(H, W)`` when ``normals`` is None.
     mode : str
@@ -398,11 +400,11 @@ def hatching(tone: np.ndarray, angles: np.ndarray | float, tam: np.ndarray, *, s
     Parameters
     ----------
     tone : ndarray
-        ``(H, W)`` decision parameter (1 = lit).
+        ``(H, W)`` float32 decision parameter in [0, 1] (1 = lit).
     angles : ndarray or float
-        ``(H, W)`` stroke directions in radians (see :func:`hatch_angles`), or one angle.
+        ``(H, W)`` float32 stroke directions in radians (see :func:`hatch_angles`), or one angle.
     tam : ndarray
-        ``(L, S, S)`` tonal art map (:func:`tonal_art_map`).
+        ``(L, S, S)`` float32 tonal art map in [0, 1] (:func:`tonal_art_map`).
     scale : float
         Screen pixels per texel, > 0.
     directions : int
@@ -599,7 +601,7 @@ def pencil_paper_normals(height: np.ndarray, *, strength: float = 1.0) -> np.nda
     Parameters
     ----------
     height : ndarray
-        ``(H, W)`` heights.
+        ``(H, W)`` float32 heights (e.g. :func:`pencil_paper`, in [0, 1]; NaN is 0).
     strength : float
         ``s``, bump strength, >= 0.
 
@@ -640,11 +642,11 @@ def pencil_paper_interaction(tone: np.ndarray, angles: np.ndarray | float, norma
     Parameters
     ----------
     tone : ndarray
-        ``(H, W)`` hatching tone ``c_t``.
+        ``(H, W)`` float32 hatching tone ``c_t`` in [0, 1].
     angles : ndarray or float
-        Stroke directions, radians (see :func:`hatch_angles`).
+        ``(H, W)`` float32 stroke directions, radians (see :func:`hatch_angles`), or one angle.
     normals : ndarray
-        ``(H, W, 3)`` paper normals (:func:`pencil_paper_normals`).
+        ``(H, W, 3)`` float32 unit paper normals (:func:`pencil_paper_normals`).
     alpha : float
         ``α_p``, >= 0.
     graphite_only : bool
@@ -679,14 +681,14 @@ def pencil_paper_interaction(tone: np.ndarray, angles: np.ndarray | float, norma
 
 def pencil_composite(tone: np.ndarray, paper: np.ndarray | None = None, *, paper_color=(0.96, 0.94, 0.89),
                      pencil_color=(0.12, 0.12, 0.14), grain: float = 0.12) -> np.ndarray:
-    """Graphite over paper (seed Fig. 34): ``rgb = paper_rgb (1 - grain (1 - h)) * lerp(pencil, 1, tone)``.
+    """Graphite over paper (seed §4.1, Fig. 34): ``rgb = paper_rgb (1 - grain (1 - h)) * lerp(pencil, 1, tone)``.
 
     Parameters
     ----------
     tone : ndarray
-        ``(H, W)`` final pencil tone (1 = no graphite).
+        ``(H, W)`` float32 final pencil tone in [0, 1] (1 = no graphite; NaN is 1).
     paper : ndarray, optional
-        ``(H, W)`` paper height in [0, 1] (valleys are darker); None = flat.
+        ``(H, W)`` float32 paper height in [0, 1] (valleys are darker); None = flat.
     paper_color, pencil_color : sequence of 3 float
         Linear RGB.
     grain : float

@@ -81,6 +81,9 @@ def _color4(c: Any, where: str) -> tuple[float, float, float, float]:
 class Ramp:
     """A 1D colour ramp: stops of (position, RGBA colour, interpolation to the next stop).
 
+    The Painter's one-dimensional texture (seed §3.2, Fig. 15), held exactly
+    as stops rather than texels; :func:`bake_ramp` gives the texels.
+
     Parameters
     ----------
     positions : tuple of float
@@ -192,7 +195,45 @@ class Ramp:
 
 
 def parse_ramp(value: Any, *, where: str = "ramp") -> Ramp:
-    """A :class:`Ramp` from a Ramp, its JSON form or a preset name."""
+    """A :class:`Ramp` from a Ramp, its JSON form or a preset name.
+
+    The Painter's 1D texture (seed §3.2) as ops and graph parameters give
+    it: wherever a ramp is accepted, any of these forms may be passed.
+
+    Parameters
+    ----------
+    value : Ramp, list, dict or str
+        A :class:`Ramp` (returned as it is); the JSON form, a list of stops
+        ``[position, colour]`` / ``[position, colour, interpolation]`` /
+        ``{"position": p, "color": c, "interpolation": i}`` or an object
+        ``{"stops": [...], "interpolation": ...}`` (positions
+        non-decreasing, usually in [0, 1]; colours a grey number, RGB or
+        RGBA, linear); or the name of one of :data:`PRESETS`.
+    where : str
+        Where the value comes from, prefixed to error messages (e.g. a
+        node's parameter path).
+
+    Returns
+    -------
+    Ramp
+        The ramp.
+
+    Raises
+    ------
+    ParamError
+        A malformed stop, an unknown interpolation or preset, or
+        decreasing positions.
+
+    Examples
+    --------
+    >>> r = parse_ramp([[0, 0.2], [0.5, [1.0, 0.5, 0.0]]])
+    >>> r.positions, r.colors[1], r.interpolation
+    ((0.0, 0.5), (1.0, 0.5, 0.0, 1.0), ('constant', 'constant'))
+    >>> parse_ramp("lake").positions
+    (0.0, 0.5)
+    >>> parse_ramp(r) is r
+    True
+    """
     if isinstance(value, Ramp):
         return value
     return Ramp.from_json(value, where=where)
@@ -207,7 +248,12 @@ def band_ramp(thresholds: Sequence[float], colors: Sequence[Any]) -> Ramp:
         ``n - 1`` increasing band boundaries in ``[0, 1]`` (``[0.5]``: Lake's
         two-tone boundary).
     colors : sequence
-        ``n`` colours (grey numbers or 3/4 floats), darkest band first.
+        ``n`` colours (grey numbers or 3/4 floats, linear), darkest band first.
+
+    Returns
+    -------
+    Ramp
+        ``n`` constant stops at ``0, thresholds...``.
 
     Examples
     --------
@@ -233,14 +279,22 @@ def ramp_from_texels(texels: np.ndarray, *, filter: str = "nearest") -> Ramp:
     """The ramp a 1D texture of ``N`` texels gives with GL filtering.
 
     ``nearest``: texel ``k`` covers ``[k/N, (k+1)/N)``; ``linear``: linear
-    between texel centres ``(k + 0.5)/N``, clamped to the edge texels.
+    between texel centres ``(k + 0.5)/N``, clamped to the edge texels. These
+    are the seed's two texture-filtering modes for the Painter's 1D texture
+    (§3.2: "linear" smooths the band boundary, "nearest" keeps it hard).
 
     Parameters
     ----------
     texels : ndarray
-        ``(N,)``, ``(N, 3)`` or ``(N, 4)`` linear colours.
+        ``(N,)`` grey, ``(N, 3)`` RGB or ``(N, 4)`` RGBA float linear
+        colours, ``N >= 1``, texel 0 at ``u = 0``.
     filter : str
         ``nearest`` or ``linear``.
+
+    Returns
+    -------
+    Ramp
+        ``N`` stops (constant for ``nearest``, linear for ``linear``).
 
     Examples
     --------
@@ -273,6 +327,21 @@ def ramp_from_texels(texels: np.ndarray, *, filter: str = "nearest") -> Ramp:
 def bake_ramp(ramp: Ramp, texels: int) -> np.ndarray:
     """Sample a ramp at ``texels`` texel centres ``(k + 0.5) / N``: the seed's 1D texture, ``(N, 4)`` float32.
 
+    Lake et al.'s precomputed one-dimensional texture (seed §3.2): with two
+    texels, ``C_s`` at the ``u = 0`` end and ``C_i`` at the ``u = 1`` end.
+
+    Parameters
+    ----------
+    ramp : Ramp
+        The ramp to bake.
+    texels : int
+        Texture size ``N``, >= 1.
+
+    Returns
+    -------
+    ndarray
+        ``(N, 4)`` float32 linear RGBA, texel ``k`` the ramp at ``(k + 0.5) / N``.
+
     Examples
     --------
     >>> bake_ramp(band_ramp([0.5], [0.2, 1.0]), 2)[:, 0].tolist()
@@ -287,9 +356,13 @@ def bake_ramp(ramp: Ramp, texels: int) -> np.ndarray:
 def filtered_ramp(ramp: Ramp, filter: str = "nearest", texels: int = 0) -> Ramp:
     """The ramp as a graphics API would read it from a baked 1D texture.
 
+    Seed §3.2: the Painter's texture read with the "linear" filter (smooth,
+    possibly too wide, transitions) or the "nearest" filter (hard bands).
+
     Parameters
     ----------
     ramp : Ramp
+        The exact ramp.
     filter : str
         ``nearest``, ``linear`` or ``aa``. ``aa`` (and ``nearest`` with
         ``texels = 0``) keep the exact ramp; the anti-aliasing itself is
@@ -298,7 +371,12 @@ def filtered_ramp(ramp: Ramp, filter: str = "nearest", texels: int = 0) -> Ramp:
         Texture size; 0: exact for ``nearest``/``aa``, and one texel per stop
         for ``linear`` (Lake's two-texel texture for a two-tone ramp, whose
         linear filtering spreads the boundary over ``[0.25, 0.75]``, the
-        seed's "too wide" transition).
+        seed's "too wide" transition). >= 0.
+
+    Returns
+    -------
+    Ramp
+        The texture-filtered ramp (``ramp`` itself when nothing changes).
 
     Examples
     --------
@@ -683,10 +761,41 @@ def read_ramp(path: str | os.PathLike[str]) -> Ramp:
     ``linear``). 8/16-bit images are sRGB-decoded to linear (OpenImageIO
     reader); float images are taken as they are.
 
+    Seed §3.2: the Painter's 1D texture, painted by an artist ("the colors
+    can be set manually") instead of computed from the material.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A ``.json`` file holding the JSON form (see the module docstring),
+        or an image in any format OpenImageIO reads.
+
+    Returns
+    -------
+    Ramp
+        The ramp (constant stops, one per texel, for an image).
+
     Raises
     ------
     InputError
-        Missing or unreadable file; ParamError for bad contents.
+        Missing or unreadable file.
+    ParamError
+        Bad contents (a malformed JSON ramp).
+
+    Examples
+    --------
+    >>> import json, os, tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = os.path.join(d, "two_tone.json")
+    ...     with open(path, "w") as f:
+    ...         json.dump([[0, 0.3], [0.5, 1.0]], f)
+    ...     r = read_ramp(path)
+    >>> r.positions, [round(float(v), 3) for v in r(np.array([0.4, 0.6]))[:, 0]]
+    ((0.0, 0.5), [0.3, 1.0])
+    >>> read_ramp("no/such/ramp.json")
+    Traceback (most recent call last):
+    ...
+    npr_comp.errors.InputError: no/such/ramp.json: no such file
     """
     p = os.fspath(path)
     if p.lower().endswith(".json"):
@@ -723,7 +832,39 @@ def read_ramp2d(path: str | os.PathLike[str]) -> np.ndarray:
     """A 2D shading map (Winnemöller, §3.2 Fig. 19) from an image: ``(H, W, 4)`` float32 linear RGBA.
 
     Convention: columns (left -> right) index the specular term 0 -> 1, rows
-    (bottom -> top) the diffuse term 0 -> 1, as in a plot.
+    (bottom -> top) the diffuse term 0 -> 1, as in a plot. Grey images are
+    repeated to RGB and a missing alpha is 1; 8/16-bit images are
+    sRGB-decoded to linear, float images are taken as they are.
+
+    Parameters
+    ----------
+    path : str or path-like
+        An image in any format OpenImageIO reads (1 to 4 channels).
+
+    Returns
+    -------
+    ndarray
+        ``(H, W, 4)`` float32 linear RGBA map, for :func:`sample_ramp2d`
+        (row 0 is the top, the highest diffuse term).
+
+    Raises
+    ------
+    InputError
+        Missing or unreadable file.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from npr_comp.io.images import write_image
+    >>> tex = np.zeros((2, 2, 3)); tex[0, 1] = 1.0   # top right: high diffuse and specular terms
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = os.path.join(d, "specular.tif")
+    ...     write_image(path, tex, bits=32)
+    ...     m = read_ramp2d(path)
+    >>> m.shape, m.dtype, m[0, 1].tolist(), m[1, 0].tolist()
+    ((2, 2, 4), dtype('float32'), [1.0, 1.0, 1.0, 1.0], [0.0, 0.0, 0.0, 1.0])
+    >>> sample_ramp2d(m, np.array([[0.9]]), np.array([[0.9]]), filter="nearest")[0, 0].tolist()
+    [1.0, 1.0, 1.0, 1.0]
     """
     img = _read(os.fspath(path))
     c = img.shape[2]
@@ -743,8 +884,8 @@ def sample_ramp2d(texture: np.ndarray, x: np.ndarray, y: np.ndarray, *, filter: 
         ``(Ht, Wt, C)`` float32 map; columns index ``x`` (0 left), rows index
         ``y`` (0 at the bottom row).
     x, y : ndarray
-        ``(H, W)`` coordinates in [0, 1] (the specular and diffuse terms);
-        NaN reads as 0.
+        ``(H, W)`` float32 coordinates in [0, 1] (the specular and diffuse
+        terms); NaN reads as 0.
     filter : str
         ``nearest`` or ``linear`` (texel centres at ``(k + 0.5)/N``, clamp to edge).
 

@@ -62,12 +62,16 @@ def _unit(v: Sequence[float], name: str) -> np.ndarray:
 def n_dot(normals: Any, v: Any) -> np.ndarray:
     """``N · v`` per pixel: ``v`` a constant 3-vector (normalised) or per-pixel ``(H, W, 3)`` vectors.
 
+    The dot products of seed §3.2: ``L·N`` (eq 4), ``N·V`` (eq 6, 13, and
+    the face-orientation test).
+
     Parameters
     ----------
     normals : ndarray or tuple of 3 planes
-        ``(H, W, 3)`` float32 camera-space normals.
+        ``(H, W, 3)`` float32 camera-space normals (or three ``(H, W)`` planes).
     v : sequence of 3 float or ndarray
-        Direction (normalised here), or ``(H, W, 3)`` unit vectors (used as given).
+        Direction (3 finite numbers, not all 0; normalised here), or
+        ``(H, W, 3)`` float32 unit vectors (used as given).
 
     Returns
     -------
@@ -100,10 +104,19 @@ def lambert(normals: Any, light: Sequence[float]) -> np.ndarray:
 
     NaN normals give 0. Normals are used as given (unit length expected).
 
+    Parameters
+    ----------
+    normals : ndarray or tuple of 3 planes
+        ``(H, W, 3)`` float32 camera-space unit normals, or their three
+        ``(H, W)`` planes.
+    light : sequence of 3 float
+        Direction towards the light, in the normals' space (3 finite
+        numbers, not all 0; normalised here).
+
     Returns
     -------
     ndarray
-        ``(H, W)`` float32 in [0, 1].
+        ``(H, W)`` float32 in [0, 1] (for unit normals).
 
     Examples
     --------
@@ -117,6 +130,20 @@ def lambert(normals: Any, light: Sequence[float]) -> np.ndarray:
 
 def band_levels(n: int) -> list[float]:
     """The dot products substituted into eq 4 for ``n`` bands: 0 (shadow) ... 1 (lit), evenly.
+
+    Seed §3.2: the shadow colour sets the dot product to 0, the lit colour
+    to 1, and "if more colors are desired the dot product can be set to an
+    arbitrary value"; here the values are evenly spaced.
+
+    Parameters
+    ----------
+    n : int
+        Number of bands, >= 1.
+
+    Returns
+    -------
+    list of float
+        ``n`` values ``k / (n - 1)`` in [0, 1], increasing (``[1.0]`` for one band).
 
     Examples
     --------
@@ -155,6 +182,12 @@ def lake_ramp(
     material : float or RGB
         ``a_m = d_m``; 1 gives grey levels to multiply by an albedo later.
 
+    Returns
+    -------
+    Ramp
+        Hard bands (:func:`~npr_comp.ops.ramps.band_ramp`) with the colours
+        ``C_k`` (linear RGB, alpha 1), darkest first.
+
     Examples
     --------
     >>> r = lake_ramp([0.5], ambient_global=0.1, ambient=0.2, diffuse=0.8)
@@ -190,7 +223,8 @@ def cel_shade(
     Parameters
     ----------
     normals : ndarray or tuple of 3 planes
-        ``(H, W, 3)`` camera-space unit normals.
+        ``(H, W, 3)`` float32 camera-space unit normals (or three ``(H, W)``
+        float32 planes).
     light : sequence of 3 float
         Direction towards the light, camera space.
     ramp : Ramp, JSON ramp or preset name
@@ -205,11 +239,13 @@ def cel_shade(
     aa_width : float
         Edge width in pixels for ``aa``.
     shadow : ndarray, optional
-        ``(H, W)`` visibility (1 lit, 0 shadowed; NaN lit) multiplying ``u``.
+        ``(H, W)`` float32 visibility in [0, 1] (1 lit, 0 shadowed; NaN lit)
+        multiplying ``u``.
     material : ndarray or tuple of 3 planes, optional
-        ``(H, W, 3)`` colour multiplying the ramp (eq 4's ``a_m = d_m``).
+        ``(H, W, 3)`` float32 linear colour (or three planes) multiplying
+        the ramp (eq 4's ``a_m = d_m``).
     valid : ndarray of bool, optional
-        Surface pixels (for the anti-aliasing gradient).
+        ``(H, W)`` surface pixels (for the anti-aliasing gradient).
     background : tuple of 3 planes or RGB, optional
         Colour of the pixels outside ``valid`` (e.g. the input beauty's
         planes), written in the same pass.
@@ -304,14 +340,26 @@ def quantize_luminance(
     Parameters
     ----------
     rgb : ndarray
-        ``(H, W, 3)`` linear colour (a beauty or a diffuse pass).
+        ``(H, W, 3)`` float32 linear colour (a beauty or a diffuse pass;
+        channels beyond 3 are dropped).
     ramp : Ramp, JSON or preset
         Maps luminance to a level (its colours' luminance is used).
+    filter : str
+        ``nearest`` (hard band edges), ``linear`` (the ramp baked into
+        ``texels`` texels and linearly filtered) or ``aa`` (band edges
+        box-filtered over ``aa_width`` pixels), as in :func:`cel_shade`.
+    texels : int
+        Texture size for ``nearest``/``linear``, >= 0 (0: exact, or one
+        texel per stop for ``linear``).
+    aa_width : float
+        Edge width in pixels for ``aa``, >= 0.
+    valid : ndarray of bool, optional
+        ``(H, W)`` surface pixels (only these feed the ``aa`` gradient).
 
     Returns
     -------
     ndarray
-        ``(H, W, 3)`` float32.
+        ``(H, W, 3)`` float32 linear colour.
 
     Examples
     --------
@@ -319,6 +367,9 @@ def quantize_luminance(
     >>> out = quantize_luminance(px, [[0, 0.1], [0.3, 0.5]])
     >>> np.round(out[0, :, 0] / out[0, :, 1], 3).tolist()   # hue kept
     [2.0, 2.0]
+    >>> y = out[0] @ np.array([0.2126, 0.7152, 0.0722], np.float32)   # luminance now the band's level
+    >>> [round(float(v), 4) for v in y]
+    [0.1, 0.5]
     """
     rgb = np.asarray(rgb, np.float32)
     if rgb.ndim != 3 or rgb.shape[2] < 3:
@@ -355,9 +406,10 @@ def decaudin(
     Parameters
     ----------
     flat : ndarray
-        ``(H, W, 3)`` flat colour (albedo, or a colour per id).
+        ``(H, W, 3)`` float32 linear flat colour (albedo, or a colour per id).
     lit : ndarray
-        ``(L, H, W)`` or ``(H, W)`` visibility per light in [0, 1].
+        ``(L, H, W)`` or ``(H, W)`` float32 visibility per light in [0, 1]
+        (shadow matte times the backface test; NaN lit).
     shadow_tint : RGB
         Multiplier of the fully shadowed colour.
     merge : str
@@ -407,11 +459,31 @@ def reflect_dot_view(n_dot_l: np.ndarray, n_dot_v: np.ndarray, l_dot_v: np.ndarr
     ray), ``L`` points towards the light and ``R = 2 (N·L) N − L``; the same
     value is ``R · E`` with ``E = −V`` pointing to the eye.
 
+    Parameters
+    ----------
+    n_dot_l : ndarray
+        ``N·L`` (cosine, in [-1, 1]), any shape (``(H, W)`` float32 per
+        pixel, or a scalar).
+    n_dot_v : ndarray
+        ``N·V`` with ``V`` from the viewer to the point, float,
+        broadcastable to ``n_dot_l``'s shape.
+    l_dot_v : ndarray or float
+        ``L·V``: a scalar for a constant view vector (computed once per
+        pass, as the seed notes) or per pixel.
+
+    Returns
+    -------
+    ndarray
+        float32, the broadcast shape: ``R·V`` in [-1, 1] for unit vectors.
+
     Examples
     --------
     >>> # mirror configuration: light and eye both straight above a flat surface
     >>> float(reflect_dot_view(np.float32(1), np.float32(-1), np.float32(-1)))
     1.0
+    >>> # a normal tilted 36.87 degrees: N.L = 0.8, N.V = -0.8, so R.V = -1 + 2 (0.64)
+    >>> round(float(reflect_dot_view(np.float32(0.8), np.float32(-0.8), -1.0)), 4)
+    0.28
     """
     return (np.asarray(l_dot_v, np.float32) - 2.0 * np.asarray(n_dot_l, np.float32) * np.asarray(n_dot_v, np.float32)).astype(np.float32)
 
@@ -419,7 +491,21 @@ def reflect_dot_view(n_dot_l: np.ndarray, n_dot_v: np.ndarray, l_dot_v: np.ndarr
 def specular_term(rv: np.ndarray, shininess: float) -> np.ndarray:
     """``max(R·V, 0) ** shininess`` in [0, 1] (Phong's specular factor, eq 5): the 2D ramp's x index.
 
-    The shininess is applied before indexing, as Winnemöller prescribes.
+    The shininess is applied before indexing, as Winnemöller prescribes
+    (seed §3.2).
+
+    Parameters
+    ----------
+    rv : ndarray
+        ``R·V`` (:func:`reflect_dot_view`), any shape, float; values above
+        1 are clamped to 1, negative values and NaN give 0.
+    shininess : float
+        Phong exponent ``α`` of eq 5, > 0.
+
+    Returns
+    -------
+    ndarray
+        float32, the shape of ``rv``, in [0, 1].
 
     Examples
     --------
@@ -477,9 +563,11 @@ def object_view_vectors(
     Parameters
     ----------
     positions : ndarray
-        ``(H, W, 3)`` camera-space positions (NaN for background).
+        ``(H, W, 3)`` float32 camera-space positions, world units (NaN for
+        background).
     ids : ndarray
-        ``(H, W)`` object ids (0 = background, ignored).
+        ``(H, W)`` object ids, integers or floats holding integers (0 =
+        background, ignored; NaN is 0).
     eye : sequence of 3 float
         Eye position in the same space (the origin in camera space).
 
@@ -544,10 +632,28 @@ def front_facing(n_dot_v: np.ndarray, sin_alpha: np.ndarray | float = 0.0) -> np
     object: 0 is the exact test, ``cos(π/2 − α) = sin α`` the corrected
     threshold that fills the holes of a constant view vector). NaN: False.
 
+    Parameters
+    ----------
+    n_dot_v : ndarray
+        ``N·V`` per pixel (``V`` from the viewer towards the point, e.g.
+        the constant per-object vector of :func:`object_view_vectors`), any
+        shape, float.
+    sin_alpha : ndarray or float
+        ``sin α`` of eq 11, in [0, 1], broadcastable to ``n_dot_v`` (per
+        pixel from :func:`object_view_vectors`, or a scalar); 0: the exact
+        test.
+
+    Returns
+    -------
+    ndarray
+        bool, the broadcast shape; True where front-facing.
+
     Examples
     --------
     >>> front_facing(np.array([-0.5, 0.05, 0.2]), 0.1).tolist()
     [True, True, False]
+    >>> front_facing(np.array([-0.5, 0.05, np.nan])).tolist()   # exact test, sin α = 0
+    [True, False, False]
     """
     return np.asarray(n_dot_v) < np.asarray(sin_alpha)
 
@@ -581,23 +687,67 @@ def specular_shade(
     Parameters
     ----------
     normals : ndarray or 3 planes
-        ``(H, W, 3)`` camera-space unit normals.
+        ``(H, W, 3)`` float32 camera-space unit normals (or three ``(H, W)`` planes).
     light : sequence of 3 float
-        Towards the light.
+        Towards the light, camera space (normalised here).
     view : ndarray
-        ``(H, W, 3)`` unit view vectors from the viewer to the point (the
-        pixel rays, or a constant per object from :func:`object_view_vectors`),
-        or a 3-vector (orthographic view: ``(0, 0, -1)``).
+        ``(H, W, 3)`` float32 unit view vectors from the viewer to the point
+        (the pixel rays, or a constant per object from
+        :func:`object_view_vectors`), or a 3-vector (orthographic view:
+        ``(0, 0, -1)``; normalised here).
+    shininess : float
+        Phong exponent ``α`` of eq 5, > 0, applied before indexing.
+    diffuse_ramp : Ramp, JSON or preset
+        The 1D diffuse ramp over ``d`` (without ``texture``; default
+        :data:`~npr_comp.ops.ramps.PRESETS` ``"lake"``).
+    specular_threshold : float
+        Without ``texture``: ``s`` at and above which the highlight colour
+        is used, in (0, 1].
+    highlight : sequence of 3 float
+        Linear RGB of the highlight (without ``texture``).
+    material : ndarray, optional
+        ``(H, W, 3)`` float32 linear colour multiplying the diffuse ramp
+        (and the texture's colour with ``multiply_material``); the
+        highlight is not multiplied.
+    texture : ndarray, optional
+        ``(Ht, Wt, C)`` float32 2D shading map (Fig. 19; see
+        :func:`~npr_comp.ops.ramps.read_ramp2d`), columns indexed by ``s``,
+        rows by ``d`` (bottom row 0); replaces the generated map.
+    multiply_material : bool
+        Multiply the texture's colour by ``material``.
+    filter : str
+        ``nearest``, ``linear`` or ``aa``: the diffuse ramp's filtering as
+        in :func:`cel_shade` (with a ``texture``: ``linear`` filters the
+        map bilinearly, the others read the nearest texel).
+    aa_width : float
+        Edge width in pixels of the ``aa`` band and highlight edges, >= 0.
+    valid : ndarray of bool, optional
+        ``(H, W)`` surface pixels (only these feed the ``aa`` gradient).
     shadow : ndarray, optional
-        ``(H, W)`` visibility of the light (1 lit): multiplies both indices,
-        so shadowed pixels take the darkest diffuse band and no highlight.
+        ``(H, W)`` float32 visibility of the light in [0, 1] (1 lit, NaN
+        lit): multiplies both indices, so shadowed pixels take the darkest
+        diffuse band and no highlight.
 
     Returns
     -------
     rgb : ndarray
-        ``(H, W, 3)`` float32.
+        ``(H, W, 3)`` float32 linear colour.
     diffuse, specular : ndarray
-        ``(H, W)`` the two indices.
+        ``(H, W)`` float32 indices in [0, 1]: ``d = max(N·L, 0)`` and
+        ``s = max(R·V, 0) ** shininess`` (times ``shadow``).
+
+    Examples
+    --------
+    >>> n = np.array([[[0, 0, 1], [0.6, 0, 0.8], [1, 0, 0]]], np.float32)   # facing, tilted, side-on
+    >>> grey = np.full((1, 3, 3), 0.5, np.float32)
+    >>> rgb, d, s = specular_shade(n, (0, 0, 1), np.array([0, 0, -1.0]), material=grey)
+    >>> [round(float(x), 3) for x in rgb[0, :, 0]]   # highlight, lit band x 0.5, shadow band 0.45 x 0.5
+    [1.0, 0.5, 0.225]
+    >>> [round(float(x), 3) for x in d[0]], [round(float(x), 3) for x in s[0]]   # s = 0.28 ** 20 ~ 0
+    ([1.0, 0.8, 0.0], [1.0, 0.0, 0.0])
+    >>> tex = np.zeros((2, 2, 3), np.float32); tex[0, 1] = 1.0; tex[0, 0] = 0.5   # a 2D map
+    >>> specular_shade(n, (0, 0, 1), np.array([0, 0, -1.0]), texture=tex)[0][0, :, 0].tolist()
+    [1.0, 0.5, 0.0]
     """
     lv = _unit(light, "light")
     nl = n_dot(normals, lv)

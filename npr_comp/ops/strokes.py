@@ -71,13 +71,33 @@ def _check_2d(name: str, a: np.ndarray) -> np.ndarray:
 class LineChain:
     """A traced chain of pixels.
 
-    Attributes
+    Not from the seed: the image-space stand-in for a chain of mesh
+    silhouette edges, along which the strokes of seed §3.1 (eq 3, Fig. 14)
+    are laid; made by :func:`trace_line_chains`.
+
+    Parameters
     ----------
     points : ndarray
         ``(N, 2)`` float64 ``(x, y)`` = ``(column, row)`` pixel centres, each
         8-adjacent to the next.
     closed : bool
         The last point is adjacent to the first (a ring).
+
+    Attributes
+    ----------
+    points : ndarray
+        As given (the dataclass is frozen; the array is not copied).
+    closed : bool
+        As given.
+
+    Examples
+    --------
+    >>> m = np.zeros((5, 5), np.float32); m[1:4, 1:4] = 1; m[2, 2] = 0   # a ring of 8 pixels
+    >>> (ring,) = trace_line_chains(m)
+    >>> ring.closed, ring.points.shape, ring.points[0].tolist()
+    (True, (8, 2), [1.0, 1.0])
+    >>> LineChain(np.array([[0.0, 0.0], [1.0, 1.0]]), False).closed
+    False
     """
 
     points: np.ndarray
@@ -87,10 +107,14 @@ class LineChain:
 def trace_line_chains(mask: np.ndarray, *, min_points: int = 2, thin: bool = False) -> list[LineChain]:
     """Trace the pixels of a line mask into chains (OpenCV border following).
 
+    Not from the seed: it recovers, from the image-space edges of seed
+    §3.1, the connected silhouette chains that the seed's object-space
+    stroke methods (eq 3) take from the mesh.
+
     Parameters
     ----------
     mask : ndarray
-        ``(H, W)``; values >= 0.5 are line pixels.
+        ``(H, W)`` float mask; values >= 0.5 are line pixels (NaN is not).
     min_points : int
         Drop chains with fewer points (>= 1).
     thin : bool
@@ -159,10 +183,13 @@ def smooth_chain(points: np.ndarray, *, sigma: float = 1.0, closed: bool = False
     Open chains are extended by point reflection about their end points, so
     the ends stay where they are and straight lines stay straight.
 
+    Not from the seed: it removes the pixel staircase of the traced §3.1
+    edges before strokes (eq 3) are fitted to them.
+
     Parameters
     ----------
     points : ndarray
-        ``(N, 2)`` points.
+        ``(N, 2)`` float ``(x, y)`` points, pixels.
     sigma : float
         Standard deviation along the chain, in points (pixels), >= 0.
     closed : bool
@@ -171,13 +198,16 @@ def smooth_chain(points: np.ndarray, *, sigma: float = 1.0, closed: bool = False
     Returns
     -------
     ndarray
-        ``(N, 2)`` float64.
+        ``(N, 2)`` float64 smoothed points (a copy when ``sigma`` is 0 or
+        there are fewer than 3 points).
 
     Examples
     --------
     >>> p = np.array([[0, 0], [1, 0], [2, 1], [3, 1], [4, 2], [5, 2]], float)
-    >>> smooth_chain(p, sigma=1.0)[[0, -1]].round(9).tolist()
+    >>> smooth_chain(p, sigma=1.0)[[0, -1]].round(9).tolist()   # the ends stay
     [[0.0, 0.0], [5.0, 2.0]]
+    >>> smooth_chain(np.array([[0, 0], [1, 1], [2, 2], [3, 3]], float), sigma=2.0).round(9).tolist()   # straight stays
+    [[0.0, 0.0], [1.0, 1.0], [2.0, 2.0], [3.0, 3.0]]
     """
     p = np.asarray(points, np.float64)
     if p.ndim != 2 or p.shape[1] != 2:
@@ -209,18 +239,35 @@ def smooth_chain(points: np.ndarray, *, sigma: float = 1.0, closed: bool = False
 def resample_chain(points: np.ndarray, *, spacing: float = 1.0, closed: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Points at equal arc-length ``spacing`` along a polyline.
 
+    Samples at ``s = 0, spacing, 2 spacing, ...``, linearly interpolated
+    between the vertices; an open chain also keeps its end point. Not from
+    the seed: it prepares traced chains for cutting into strokes of a
+    given length (seed §3.1, eq 3).
+
+    Parameters
+    ----------
+    points : ndarray
+        ``(N, 2)`` float ``(x, y)`` polyline vertices, pixels, ``N >= 1``.
+    spacing : float
+        Arc length between samples, pixels, > 0.
+    closed : bool
+        Include the segment from the last vertex back to the first (a ring).
+
     Returns
     -------
     points : ndarray
-        ``(M, 2)`` float64.
+        ``(M, 2)`` float64 samples (one point when the chain has no length).
     s : ndarray
-        ``(M,)`` arc length of each point.
+        ``(M,)`` float64 arc length of each sample from the first point, pixels.
 
     Examples
     --------
     >>> q, s = resample_chain(np.array([[0.0, 0.0], [4.0, 0.0]]), spacing=1.0)
     >>> q[:, 0].tolist(), s.tolist()
     ([0.0, 1.0, 2.0, 3.0, 4.0], [0.0, 1.0, 2.0, 3.0, 4.0])
+    >>> q, s = resample_chain(np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 2.5]]), spacing=2.0)   # round a corner
+    >>> q.tolist(), s.tolist()
+    ([[0.0, 0.0], [2.0, 0.0], [3.0, 1.0], [3.0, 2.5]], [0.0, 2.0, 4.0, 5.5])
     """
     p = np.asarray(points, np.float64)
     if not spacing > 0:
@@ -245,23 +292,30 @@ def resample_chain(points: np.ndarray, *, spacing: float = 1.0, closed: bool = F
 def stroke_turn(e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
     """Signed turning angle from edge ``E1`` to its successor ``E2``, in degrees.
 
+    The angle between ``E1`` and ``E2`` that eq 3 (seed §3.1) tests to
+    choose a stroke texture.
+
     Positive for a left turn *as seen on screen* (rows grow downwards, so a
     left turn is clockwise in ``(x, y)`` row/column arithmetic).
 
     Parameters
     ----------
     e1, e2 : ndarray
-        ``(..., 2)`` ``(dx, dy)`` vectors in pixel coordinates.
+        ``(..., 2)`` float ``(dx, dy)`` vectors in pixel coordinates.
 
     Returns
     -------
     ndarray
-        ``(...)`` float64 degrees in (-180, 180].
+        ``(...)`` float64 degrees in [-180, 180] (an exact reversal can
+        read -180 or 180, following the sign of a zero cross product).
 
     Examples
     --------
     >>> stroke_turn(np.array([1.0, 0.0]), np.array([1.0, -1.0])).round(6).tolist()  # right then up: left turn
     45.0
+    >>> # right then down (rows grow downwards): a right turn; straight on: 0 (+ 0.0 turns -0.0 into 0.0)
+    >>> (stroke_turn(np.array([[1.0, 0.0], [1.0, 0.0]]), np.array([[0.0, 1.0], [2.0, 0.0]])) + 0.0).tolist()
+    [-90.0, 0.0]
     """
     e1 = np.asarray(e1, np.float64)
     e2 = np.asarray(e2, np.float64)
@@ -271,7 +325,7 @@ def stroke_turn(e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
 
 
 def stroke_class(turn: np.ndarray, *, angle: float = 15.0) -> np.ndarray:
-    """Lake's stroke choice (seed eq 3): leftward (-1), straight (0) or rightward (+1).
+    """Lake's stroke choice (seed §3.1, eq 3): leftward (-1), straight (0) or rightward (+1).
 
     Eq 3 compares the product of an edge with its successor against
     ``±cos(d)``; we read it as a test on the signed turning angle ``θ``
@@ -282,14 +336,16 @@ def stroke_class(turn: np.ndarray, *, angle: float = 15.0) -> np.ndarray:
     Parameters
     ----------
     turn : ndarray
-        Signed turning angles in degrees (positive = left), see :func:`stroke_turn`.
+        float signed turning angles in degrees (positive = left), any shape
+        (``(S,)`` per stroke), see :func:`stroke_turn`.
     angle : float
         The threshold ``d`` in degrees, in [0, 180].
 
     Returns
     -------
     ndarray
-        int8 classes.
+        int8 classes, the shape of ``turn``: -1 leftward, 0 straight,
+        +1 rightward.
 
     Examples
     --------
@@ -321,7 +377,7 @@ def _textures(length: int, across: int, width: float, bow: float, half_span: flo
 
 
 def stroke_textures(*, width: float = 2.5, bow: float = 1.5, length: int = 64) -> np.ndarray:
-    """Lake's three stroke textures (Fig. 13): leftward, straight and rightward strokes.
+    """Lake's three stroke textures (seed §3.1, Fig. 13): leftward, straight and rightward strokes.
 
     Each is a tapered stroke of ``width`` pixels whose centre line bows
     ``bow`` pixels to the left, not at all, or to the right (a parabola over
@@ -375,7 +431,7 @@ def plan_strokes(mask: np.ndarray, *, stroke_length: float = 24.0, angle: float 
     Parameters
     ----------
     mask : ndarray
-        ``(H, W)`` line mask (>= 0.5 is line).
+        ``(H, W)`` float line mask (>= 0.5 is line).
     stroke_length : float
         Arc length of a stroke, pixels, >= 2.
     angle : float
@@ -444,21 +500,36 @@ def render_strokes(shape: Sequence[int], strokes: dict[str, np.ndarray], *, widt
                    bow: float = 1.5) -> np.ndarray:
     """Draw planned strokes: each class's texture mapped onto the quad over the stroke's chord.
 
+    Seed §3.1 (eq 3, Fig. 13-14): as Lake et al. map a stroke texture onto
+    the quad of each silhouette edge, here onto the quad over each stroke's
+    chord in image space (bilinear texture sampling).
+
     Parameters
     ----------
     shape : tuple of int
-        ``(H, W)``.
+        ``(H, W)`` of the output, pixels.
     strokes : dict
-        From :func:`plan_strokes` (``p0``, ``p1``, ``cls``).
+        From :func:`plan_strokes`: ``p0`` and ``p1`` ``(S, 2)`` float chord
+        ends ``(x, y)`` in pixels, ``cls`` ``(S,)`` int classes (-1, 0, +1).
     width : float
-        Stroke thickness, pixels.
+        Stroke thickness, pixels, > 0.
     bow : float
-        Lateral bow of the leftward/rightward textures, pixels.
+        Lateral bow of the leftward/rightward textures, pixels, >= 0.
 
     Returns
     -------
     ndarray
-        ``(H, W)`` float32 coverage (strokes combined with max).
+        ``(H, W)`` float32 coverage in [0, 1] (strokes combined with max).
+
+    Examples
+    --------
+    >>> def one(cls):
+    ...     return {"p0": np.array([[2.0, 5.0]]), "p1": np.array([[17.0, 5.0]]), "cls": np.array([cls])}
+    >>> int(render_strokes((10, 20), one(0), width=2)[:, 10].argmax())   # straight: on the chord, row 5
+    5
+    >>> c = render_strokes((10, 20), one(-1), width=2, bow=2)   # leftward: bows 2 px to the left (up)
+    >>> int(c[:, 10].argmax()), float(c[3, 10]), float(c[:, 0].max())
+    (3, 1.0, 0.0)
     """
     h, w = int(shape[0]), int(shape[1])
     out = np.zeros((h, w), np.float32)
@@ -497,14 +568,33 @@ def render_strokes(shape: Sequence[int], strokes: dict[str, np.ndarray], *, widt
 def curvature_strokes(mask: np.ndarray, *, stroke_length: float = 24.0, width: float = 2.5, angle: float = 15.0,
                       bow: float = 1.5, overlap: float = 0.2, smoothing: float = 1.5,
                       thin: bool = True) -> np.ndarray:
-    """Curvature-dependent strokes along the contours of a line mask (seed eq 3, image-space version).
+    """Curvature-dependent strokes along the contours of a line mask (seed §3.1, eq 3, image-space version).
 
-    :func:`plan_strokes` then :func:`render_strokes`; see them for the parameters.
+    :func:`plan_strokes` then :func:`render_strokes`.
+
+    Parameters
+    ----------
+    mask : ndarray
+        ``(H, W)`` float line mask (>= 0.5 is line), e.g. silhouette edges.
+    stroke_length : float
+        Arc length of a stroke, pixels, >= 2.
+    width : float
+        Stroke thickness, pixels, > 0.
+    angle : float
+        Eq 3's threshold ``d``, degrees, in [0, 180].
+    bow : float
+        Lateral bow of the leftward/rightward strokes, pixels, >= 0.
+    overlap : float
+        Fraction of a stroke shared with the next, in [0, 0.9].
+    smoothing : float
+        Gaussian sigma (pixels) applied to the chains before cutting, >= 0.
+    thin : bool
+        Thin the mask to one-pixel lines first.
 
     Returns
     -------
     ndarray
-        ``(H, W)`` float32 coverage.
+        ``(H, W)`` float32 coverage in [0, 1].
 
     Examples
     --------
@@ -524,6 +614,23 @@ def curvature_strokes(mask: np.ndarray, *, stroke_length: float = 24.0, width: f
 # ---------------------------------------------------------------------------
 def boil_key(frame: int | None, boil: int) -> int:
     """Which random offsets a frame uses: new ones every ``boil`` frames, 0 = never.
+
+    Not from the seed: the "boiling" of hand-drawn animation, i.e. when the
+    random terms ``r`` (and phases ``c``) of eq 15 (seed §4.1) are drawn
+    anew; pass the result as ``key`` to :func:`shake_offsets`.
+
+    Parameters
+    ----------
+    frame : int or None
+        Frame number (None: a still image, key 0).
+    boil : int
+        Frames that share one set of offsets, >= 0 (0: the same offsets
+        on every frame).
+
+    Returns
+    -------
+    int
+        ``frame // boil`` (0 when ``boil`` is 0 or ``frame`` is None).
 
     Examples
     --------
@@ -634,9 +741,19 @@ def shake_contours(contour: np.ndarray, *, amplitude: float = 1.5, period: float
     Parameters
     ----------
     contour : ndarray
-        ``(H, W)`` line coverage in [0, 1] (NaN counts as 0).
-    amplitude, period, randomness, cell, seed, key
-        See :func:`shake_offsets`.
+        ``(H, W)`` float line coverage in [0, 1] (NaN counts as 0).
+    amplitude : float
+        ``a`` of eq 15, pixels, >= 0 (0: no shaking).
+    period : float
+        ``2π / b``, pixels, > 0.
+    randomness : float
+        ``max|r| / a``, >= 0.
+    cell : int
+        Grid rectangle size, pixels, >= 2.
+    seed : int
+        Random seed, >= 0.
+    key : int
+        Offset set (e.g. from :func:`boil_key`); see :func:`shake_offsets`.
     copies : int
         ``n``, overlapping strokes, >= 1.
     light : float

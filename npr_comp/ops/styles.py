@@ -62,6 +62,12 @@ def soft_cel_ramp(
     smooth : bool
         Smoothstep gradients instead of linear ones.
 
+    Returns
+    -------
+    Ramp
+        The 1D texture over ``L·N`` in [0, 1] (sample it with
+        :func:`~npr_comp.ops.ramps.sample_ramp` or a cel shader).
+
     Examples
     --------
     >>> r = soft_cel_ramp([0.2, 1.0], gradient=0.5, edge_width=0.05)
@@ -113,11 +119,32 @@ def hatch_ramp(lines: int = 6, *, limit: float = 0.55, width: float = 0.018, ink
     family from a rotated light crosses them (:mod:`npr_comp.nodes.styles`'s
     Spawn does that). The ramp is a grey multiplier (``paper`` / ``ink``).
 
+    Parameters
+    ----------
+    lines : int
+        Number of ink intervals (hatching lines), >= 1.
+    limit : float
+        Upper end of the hatched part of the ``L·N`` axis, in (0, 1]; the
+        line ``j`` is centred at ``(j + 0.5) limit / lines``.
+    width : float
+        Width of each interval in ``L·N`` units, in ``(0, limit / lines)``.
+    ink : float
+        Grey level of the lines (0 = black).
+    paper : float
+        Grey level between and above the lines (1 = no change).
+
+    Returns
+    -------
+    Ramp
+        ``2 lines + 1`` constant stops, alternating ``paper`` and ``ink``.
+
     Examples
     --------
     >>> r = hatch_ramp(2, limit=0.5, width=0.02)
     >>> [round(p, 3) for p in r.positions]
     [0.0, 0.115, 0.135, 0.365, 0.385]
+    >>> r(np.array([0.1, 0.125, 0.2, 0.9]))[:, 0].tolist()   # paper, ink, paper, paper above the limit
+    [1.0, 0.0, 1.0, 1.0]
     """
     if lines < 1:
         raise ParamError(f"lines must be >= 1, got {lines}")
@@ -140,7 +167,7 @@ def hellboy(intensity: np.ndarray, threshold: float = 0.25) -> np.ndarray:
     Parameters
     ----------
     intensity : ndarray
-        ``i = L·N`` (eq 24), any shape; NaN counts as dark.
+        ``i = L·N`` (eq 24), float, any shape; NaN counts as dark.
     threshold : float
         ``a``.
 
@@ -168,10 +195,20 @@ def threshold_crossings(intensity: np.ndarray, threshold: float, *, valid: np.nd
     and a valid 4-neighbour is not. Only pixels where ``valid`` holds
     count (silhouettes are the outline's business).
 
+    Parameters
+    ----------
+    intensity : ndarray
+        ``(H, W)`` float intensity ``i = L·N`` (eq 24, in [-1, 1]); NaN
+        pixels take part in no boundary.
+    threshold : float
+        ``a``, the clamping value of the interior shading (eq 23).
+    valid : ndarray of bool, optional
+        ``(H, W)`` surface pixels; None: every finite pixel.
+
     Returns
     -------
     ndarray
-        ``(H, W)`` float32 mask (1 on boundary pixels).
+        ``(H, W)`` float32 mask (1 on boundary pixels, on the lit side).
 
     Examples
     --------
@@ -201,11 +238,38 @@ def ragged_coverage(edges: np.ndarray, *, width: float = 2.0, jitter: float = 0.
     with features ``scale`` pixels wide, fixed by ``seed`` (the same every
     frame: no boiling). ``jitter = 0`` is a plain anti-aliased line.
 
+    For the textured, ragged shadow outlines of Hellboy (seed §4.2.1,
+    Fig. 49, step 4 of Brown's method, drawn along
+    :func:`threshold_crossings`); the seed textures strokes, the noise is
+    not from it.
+
+    Parameters
+    ----------
+    edges : ndarray
+        ``(H, W)`` float mask; values >= 0.5 are line pixels (NaN is not).
+    width : float
+        Mean line width, pixels, >= 0 (0: no line).
+    jitter : float
+        Relative width variation, in [0, 1] (0: constant width).
+    scale : float
+        Feature size of the noise, pixels, > 0.
+    seed : int
+        Random seed of the noise (non-negative).
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` float32 coverage in [0, 1].
+
     Examples
     --------
     >>> e = np.zeros((1, 7), np.float32); e[0, 3] = 1
     >>> ragged_coverage(e, width=2).round(2).tolist()
     [[0.0, 0.0, 0.5, 1.0, 0.5, 0.0, 0.0]]
+    >>> e = np.zeros((24, 24), np.float32); e[12, :] = 1
+    >>> a, b = ragged_coverage(e, width=4, jitter=0.8, seed=1), ragged_coverage(e, width=4, jitter=0.8, seed=1)
+    >>> bool(np.array_equal(a, b)), bool(a.sum(0).std() > 0)   # seeded; the width varies along the line
+    (True, True)
     """
     e = np.asarray(edges, np.float32)
     if e.ndim != 2:
@@ -238,17 +302,31 @@ def stylistic_shadows(rgb: np.ndarray, shadow: np.ndarray, foreground: np.ndarra
     Parameters
     ----------
     rgb : ndarray
-        ``(H, W, 3)`` the styled image.
+        ``(H, W, 3)`` float32 the styled image, linear, in [0, 1].
     shadow : ndarray
-        ``(H, W)`` visibility, 1 lit, 0 in shadow.
+        ``(H, W)`` float32 visibility, 1 lit, 0 in shadow (clipped to [0, 1]; NaN lit).
     foreground : ndarray of bool
         ``(H, W)`` foreground objects.
+    surface : ndarray of bool, optional
+        ``(H, W)`` pixels holding an object; others (the sky) keep their
+        colour. None: every pixel.
+    shadow_color : sequence of 3 float
+        Linear RGB of the shadows on foreground objects (black in the comics).
+
+    Returns
+    -------
+    ndarray
+        ``(H, W, 3)`` float32, a new image.
 
     Examples
     --------
     >>> rgb = np.array([[[1.0, 1, 1], [0.2, 0.2, 0.2]]], np.float32)
     >>> [round(float(x), 3) for x in stylistic_shadows(rgb, np.zeros((1, 2)), np.array([[True, False]]))[0, :, 0]]
     [0.0, 0.8]
+    >>> half = stylistic_shadows(rgb, np.full((1, 2), 0.5), np.array([[True, False]]), shadow_color=(1, 0, 0),
+    ...                          surface=np.array([[True, False]]))
+    >>> [[round(float(v), 3) for v in px] for px in half[0]]   # half-way to red; not a surface: unchanged
+    [[1.0, 0.5, 0.5], [0.2, 0.2, 0.2]]
     """
     rgb = np.asarray(rgb, np.float32)
     if rgb.ndim != 3 or rgb.shape[2] != 3:
@@ -292,22 +370,36 @@ def sin_city(
     mode : str
         One of :data:`SIN_CITY_MODES`.
     surface, foreground : ndarray of bool
-        ``(H, W)``: pixels holding an object; foreground objects.
+        ``(H, W)``: pixels holding an object; foreground objects
+        (foreground pixels outside ``surface`` count as background).
     shade : ndarray, optional
-        ``(H, W)`` black/white shading in [0, 1] (needed by the shaded modes).
+        ``(H, W)`` float32 black/white shading in [0, 1] (needed by the
+        shaded modes; clipped, NaN is 0).
     shadow : ndarray, optional
-        ``(H, W)`` visibility (1 lit).
+        ``(H, W)`` float32 visibility in [0, 1] (1 lit) for :func:`stylistic_shadows`.
+    sky : sequence of 3 float
+        Linear RGB of the pixels outside ``surface`` in the ``shaded`` mode.
+    accent : ndarray of bool, optional
+        ``(H, W)`` pixels of the coloured objects (only surface pixels count).
+    accent_rgb : ndarray, optional
+        ``(H, W, 3)`` float32 linear colour of the accent pixels (e.g. the
+        beauty pass); both ``accent`` and ``accent_rgb`` are needed.
 
     Returns
     -------
     ndarray
-        ``(H, W, 3)`` float32.
+        ``(H, W, 3)`` float32 linear RGB in [0, 1] (black and white, plus accents).
 
     Examples
     --------
     >>> surf = np.array([[True, True, False]]); fg = np.array([[True, False, False]])
     >>> sin_city("silhouette", surface=surf, foreground=fg)[0, :, 0].tolist()
     [0.0, 1.0, 1.0]
+    >>> red = np.zeros((1, 3, 3), np.float32); red[..., 0] = 1
+    >>> out = sin_city("shaded", surface=surf, foreground=fg, shade=np.array([[0.5, 1.0, 0.0]]), sky=(0.2, 0.2, 0.2),
+    ...                accent=np.array([[False, True, False]]), accent_rgb=red)
+    >>> [[round(float(v), 2) for v in px] for px in out[0]]   # shaded; accent; sky
+    [[0.5, 0.5, 0.5], [1.0, 0.0, 0.0], [0.2, 0.2, 0.2]]
     """
     if mode not in SIN_CITY_MODES:
         raise ParamError(f"mode must be one of {', '.join(SIN_CITY_MODES)}, got {mode!r}")
