@@ -1,0 +1,69 @@
+"""Layout nodes: ``ContactSheet`` tiles the beauty of several inputs into one image (with labels)."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from ..errors import ParamError
+from ..image import Image, ImageMeta
+from ..registry import Context, Input, Param, node
+from ._common import RGBA, get_rgba
+
+_N = 8
+
+
+@node(
+    "ContactSheet",
+    inputs=[Input(f"image{i}", needs=("beauty",), passthrough=False, required=i == 0,
+                  doc="A panel (its beauty, R,G,B,A)." if i else "The first panel (required).")
+            for i in range(_N)],
+    params=[
+        Param.int("columns", 0, min=0, max=_N, doc="Panels per row; 0: all in one row."),
+        Param.int("gap", 8, min=0, max=1024, unit="px", doc="Space between panels and around them."),
+        Param.color("background", [1.0, 1.0, 1.0, 1.0], doc="Colour of the gaps (linear RGBA)."),
+        Param.channels("labels", [], doc="A caption per panel (drawn under it); empty: none."),
+        Param.float("label_size", 0.5, min=0.05, max=10.0, doc="Caption size (OpenCV font scale)."),
+        Param.color("label_color", [0.0, 0.0, 0.0, 1.0], doc="Caption colour (linear RGBA)."),
+    ],
+    produces=("beauty",),
+    category="layout",
+    version=1,
+)
+def contact_sheet(ctx: Context, image0: Image, image1: Image | None, image2: Image | None, image3: Image | None,
+                  image4: Image | None, image5: Image | None, image6: Image | None, image7: Image | None, *,
+                  columns: int, gap: int, background: list[float], labels: list[str], label_size: float,
+                  label_color: list[float]) -> Image:
+    """Tile the connected inputs' beauty left to right, top to bottom, with optional captions."""
+    panels = [im for im in (image0, image1, image2, image3, image4, image5, image6, image7) if im is not None]
+    if labels and len(labels) > len(panels):
+        raise ParamError(f"{ctx.node}.labels: {len(labels)} captions for {len(panels)} connected panels")
+    cols = columns or len(panels)
+    rows = -(-len(panels) // cols)
+    ph = max(im.shape[0] for im in panels)
+    pw = max(im.shape[1] for im in panels)
+    cap = 0
+    if labels:
+        (_, th), base = cv2.getTextSize("Ag", cv2.FONT_HERSHEY_SIMPLEX, label_size, 1)
+        cap = th + base + 6
+    h = rows * (ph + cap) + (rows + 1) * gap
+    w = cols * pw + (cols + 1) * gap
+    out = np.empty((h, w, 4), np.float32)
+    out[:] = np.asarray(background, np.float32)
+    ink = np.zeros((h, w), np.uint8)  # captions are drawn as 8-bit coverage (OpenCV's text needs it)
+    for k, im in enumerate(panels):
+        r, c = divmod(k, cols)
+        y0 = gap + r * (ph + cap + gap)
+        x0 = gap + c * (pw + gap)
+        rgba = get_rgba(im, default=(0.0, 0.0, 0.0, 1.0))
+        out[y0:y0 + im.shape[0], x0:x0 + im.shape[1]] = rgba
+        if labels and k < len(labels) and labels[k]:
+            text = labels[k]
+            (tw, th), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, label_size, 1)
+            org = (x0 + max(0, (pw - tw) // 2), y0 + ph + th + 3)
+            cv2.putText(ink, text, org, cv2.FONT_HERSHEY_SIMPLEX, label_size, 255, 1, cv2.LINE_AA)
+    if labels:
+        a = (ink.astype(np.float32) / 255.0)[..., None]
+        out = out * (1.0 - a) + np.asarray(label_color, np.float32) * a
+    meta = ImageMeta(roles={"beauty": RGBA}, frame=image0.meta.frame, attributes=dict(image0.meta.attributes))
+    return Image({c: np.ascontiguousarray(out[..., i]) for i, c in enumerate(RGBA)}, meta)
