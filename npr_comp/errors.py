@@ -9,6 +9,7 @@ exception is a bug in npr_comp and may show a traceback.
 from __future__ import annotations
 
 __all__ = [
+    "problems_message",
     "NprError",
     "ParamError",
     "GraphError",
@@ -31,6 +32,14 @@ class ParamError(NprError, ValueError):
     """
 
 
+def problems_message(kind: str, problems: list[str], source: str | None = None) -> str:
+    """``"<source>: invalid <kind> (N problems): a; b; c"``: one line naming every problem."""
+    head = f"{source}: " if source else ""
+    if len(problems) == 1:
+        return f"{head}invalid {kind}: {problems[0]}"
+    return f"{head}invalid {kind} ({len(problems)} problems): " + "; ".join(problems)
+
+
 class GraphError(NprError):
     """A graph document is invalid.
 
@@ -46,12 +55,7 @@ class GraphError(NprError):
             problems = [problems]
         self.problems = list(problems)
         self.source = source
-        head = f"{source}: " if source else ""
-        if len(self.problems) == 1:
-            msg = f"{head}invalid graph: {self.problems[0]}"
-        else:
-            msg = f"{head}invalid graph ({len(self.problems)} problems): " + "; ".join(self.problems)
-        super().__init__(msg)
+        super().__init__(problems_message("graph", self.problems, source))
 
 
 class InputError(NprError):

@@ -374,6 +374,23 @@ class RunReport:
     seconds: float = 0.0
     op_seconds: dict[str, float] = field(default_factory=dict)
 
+    def log_summary(self, *, quiet: bool = False) -> None:
+        """Say what was written (unless ``quiet``) and list the skipped frames (always)."""
+        from .io.sequence import format_frames
+
+        done = [f for f in self.frames if f is not None]
+        if not quiet:
+            what = f"{len(self.frames)} frame(s)" + (f" ({format_frames(sorted(done))})" if done else "")
+            if log.isEnabledFor(logging.INFO):
+                log.info("wrote %s in %.1f s", what, self.seconds)
+            else:
+                print(f"npr-comp: wrote {what} in {self.seconds:.1f} s")
+        if self.skipped:
+            frames_s = format_frames(sorted(f for f, _ in self.skipped if f is not None))
+            log.warning("skipped %d bad frame(s): %s", len(self.skipped), frames_s)
+            for f, msg in self.skipped:
+                log.warning("  frame %s: %s", f, " ".join(msg.split()))
+
 
 class _Timer:
     def __init__(self) -> None:

@@ -34,8 +34,9 @@ from typing import Any
 import networkx as nx
 
 from . import registry as reg
-from .errors import GraphError, InputError, ParamError
+from .errors import GraphError, ParamError
 from .io.atomic import atomic_write
+from .io.jsonfile import read_json
 
 __all__ = ["NodeSpec", "Graph", "load_graph", "schema", "FORMAT_VERSION"]
 
@@ -332,18 +333,7 @@ def load_graph(path: str | Path, *, validate: bool = True) -> Graph:
     GraphError
         The document is invalid (every problem listed).
     """
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such graph file") from None
-    except OSError as e:
-        raise InputError(f"{p}: cannot read graph: {e.strerror or e}") from None
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise InputError(f"{p}: not valid JSON: {e.msg} at line {e.lineno} column {e.colno}") from None
-    return Graph.from_dict(doc, source=p, validate=validate)
+    return Graph.from_dict(read_json(path, "graph"), source=Path(path), validate=validate)
 
 
 def graph_from(obj: "Graph | Mapping[str, Any] | str | Path") -> Graph:

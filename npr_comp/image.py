@@ -155,7 +155,7 @@ class Image:
     (2, 3, 2)
     """
 
-    __slots__ = ("_channels", "meta", "_shape")
+    __slots__ = ("_channels", "meta", "_shape", "_memo")
 
     def __init__(self, channels: Mapping[str, np.ndarray], meta: ImageMeta | None = None, *,
                  shape: tuple[int, int] | None = None) -> None:
@@ -173,6 +173,7 @@ class Image:
                 a = np.ascontiguousarray(a, dtype=np.float32)
             chans[name] = a
         self._channels = chans
+        self._memo: dict[str, Any] = {}
         self._shape: tuple[int, int] = tuple(shape) if shape is not None else (0, 0)  # type: ignore[assignment]
         if given is not None and given != self._shape:
             raise ValueError(f"channels have shape {self._shape}, but shape={given} was given")
@@ -266,6 +267,18 @@ class Image:
     def role_plane(self, role: str) -> np.ndarray:
         """The first channel of a role as an ``(H, W)`` float32 plane."""
         return self._channels[self.role(role)[0]]
+
+    def memo(self, key: str, make: Any) -> Any:
+        """A value derived from this image, computed once per Image object.
+
+        For node helpers (canonical depth, camera-space normals) that several
+        steps of one node need; images are immutable, so the value stays valid.
+        """
+        try:
+            return self._memo[key]
+        except KeyError:
+            v = self._memo[key] = make()
+            return v
 
     # -- building ------------------------------------------------------------
     def stack(self, names: Iterable[str]) -> np.ndarray:

@@ -1468,9 +1468,8 @@ def _subgraph(graph: Graph, names: Sequence[str]) -> Graph:
 def _execute(graph: Graph, writes: Sequence[str], frames: Sequence[int | None], *, skip_bad_frames: bool = False,
              jobs: int = 1, quiet: bool = False) -> Any:
     """Run sink nodes over frames with the CLI's progress, summary and skipped-frame report."""
-    from .cli._progress import Progress
+    from .progress import Progress
     from .evaluate import run_frames
-    from .io.sequence import format_frames
 
     if jobs < 1:
         raise ParamError(f"jobs {jobs}: expected at least 1")
@@ -1481,18 +1480,7 @@ def _execute(graph: Graph, writes: Sequence[str], frames: Sequence[int | None], 
                             on_frame=prog)
     finally:
         prog.close()
-    done = [f for f in report.frames if f is not None]
-    if not quiet:
-        what = f"{len(report.frames)} frame(s)" + (f" ({format_frames(sorted(done))})" if done else "")
-        if log.isEnabledFor(logging.INFO):
-            log.info("wrote %s in %.1f s", what, report.seconds)
-        else:
-            print(f"npr-comp: wrote {what} in {report.seconds:.1f} s")
-    if report.skipped:
-        frames_s = format_frames(sorted(f for f, _ in report.skipped if f is not None))
-        log.warning("skipped %d bad frame(s): %s", len(report.skipped), frames_s)
-        for f, msg in report.skipped:
-            log.warning("  frame %s: %s", f, " ".join(msg.split()))
+    report.log_summary(quiet=quiet)
     return report
 
 

@@ -8,7 +8,7 @@ import time
 
 from ..errors import ParamError
 from ..io.sequence import format_frames, parse_frames
-from ._progress import Progress
+from ..progress import Progress
 
 NAME = "render"
 HELP = "Render AOVs (beauty, depth, normals, ids, positions, shadows...) from a scene JSON to EXR files."

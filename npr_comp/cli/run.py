@@ -7,12 +7,11 @@ import logging
 import os
 from pathlib import Path
 
-from ..errors import GraphError, NprError, ParamError
+from ..errors import GraphError, ParamError
 from ..evaluate import frames_for, run_frames
 from ..graph import Graph, load_graph
-from ..io.sequence import format_frames
 from ..registry import get
-from ._progress import Progress
+from ..progress import Progress
 
 NAME = "run"
 HELP = "Render a JSON graph over an EXR sequence."
@@ -102,15 +101,5 @@ def main(args: argparse.Namespace) -> int:
     if args.profile:
         for op, s in sorted(report.op_seconds.items(), key=lambda x: -x[1]):
             print(f"npr-comp: profile: {op:<16} {s:8.3f} s")
-    done = [f for f in report.frames if f is not None]
-    if not args.quiet:
-        what = f"{len(report.frames)} frame(s)" + (f" ({format_frames(sorted(done))})" if done else "")
-        log.info("wrote %s in %.1f s", what, report.seconds)
-        if not log.isEnabledFor(logging.INFO):
-            print(f"npr-comp: wrote {what} in {report.seconds:.1f} s")
-    if report.skipped:
-        frames_s = format_frames(sorted(f for f, _ in report.skipped if f is not None))
-        log.warning("skipped %d bad frame(s): %s", len(report.skipped), frames_s)
-        for f, msg in report.skipped:
-            log.warning("  frame %s: %s", f, " ".join(msg.split()))
+    report.log_summary(quiet=args.quiet)
     return 0

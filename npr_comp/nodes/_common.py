@@ -83,13 +83,16 @@ def with_matte(img: Image, name: str, matte: np.ndarray, role: str | None = None
 
 
 def get_depth(img: Image) -> np.ndarray:
-    """Canonical depth ``(H, W)`` float32: background at +inf (the Read's policy)."""
+    """Canonical depth ``(H, W)`` float32: background at +inf (the Read's policy).
+
+    Computed once per Image and shared: treat it as read-only.
+    """
     z = img.role_plane("depth")
     far = img.meta.camera.far if img.meta.camera is not None else None
     policy = img.meta.depth_background
     if policy == "far" and far is None:
         raise ChannelError("depth_background 'far' needs the camera's far plane (npr:far), which the file lacks")
-    return canonical_depth(z, background=policy, far=far)
+    return img.memo("canonical_depth", lambda: canonical_depth(z, background=policy, far=far))
 
 
 def get_normals(img: Image, *, space: str = "camera") -> np.ndarray:

@@ -166,7 +166,9 @@ def canonical_depth(z: np.ndarray, *, background: str | float = "auto", far: flo
     -------
     ndarray
         float32, same shape as ``z``; surfaces keep their depth (world
-        units, > 0 under ``"auto"``), background is +inf.
+        units, > 0 under ``"auto"``), background is +inf. A float32 plane
+        that is already canonical under ``"inf"`` (no NaN, no -inf) is
+        returned as it is, not copied: treat the result as read-only.
 
     Examples
     --------
@@ -175,6 +177,11 @@ def canonical_depth(z: np.ndarray, *, background: str | float = "auto", far: flo
     >>> canonical_depth(np.array([5.0, 50.0]), background="far", far=10.0).tolist()
     [5.0, inf]
     """
-    out = np.array(z, dtype=np.float32, copy=True)
-    out[background_mask(np.asarray(z), background=background, far=far)] = np.inf
+    a = np.asarray(z)
+    if a.dtype == np.float32 and parse_depth_background(background) == "inf":
+        # Already canonical (the common case inside a graph): no copy, no mask.
+        if not (np.isnan(a).any() or np.isneginf(a).any()):
+            return a
+    out = np.array(a, dtype=np.float32, copy=True)
+    out[background_mask(a, background=background, far=far)] = np.inf
     return out

@@ -786,10 +786,8 @@ def _logS_multilevel(m: _Matte, p: float, tol: float, *, gamma: float | None = N
             raise _PrecisionError(f"method 'multilevel' supports p <= {_ML_PMAX:g}, got p={p:g}")
     mg = _MARGIN
     dlo, dup_max = _nearest_lower_coarse(m)
-    n = m.n
 
     # near field at the samples' exact positions, in units of 0.5^-p
-    rho = _SPAN * gamma
     near = _near_scatter(m, p, gamma)
 
     # far field, in units of (gamma 2^l)^-p at level l

@@ -42,7 +42,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError, ParamError
+from ..errors import InputError, ParamError, problems_message
+from ..io.jsonfile import read_json
 
 __all__ = [
     "SceneError",
@@ -92,12 +93,7 @@ class SceneError(ParamError):
             problems = [problems]
         self.problems = list(problems)
         self.source = source
-        head = f"{source}: " if source else ""
-        if len(self.problems) == 1:
-            msg = f"{head}invalid scene: {self.problems[0]}"
-        else:
-            msg = f"{head}invalid scene ({len(self.problems)} problems): " + "; ".join(self.problems)
-        super().__init__(msg)
+        super().__init__(problems_message("scene", self.problems, source))
 
 
 @lru_cache(maxsize=1)
@@ -947,18 +943,7 @@ def load_scene(path: str | Path) -> Scene:
     SceneError
         The document is invalid (every problem listed, each naming its key).
     """
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such scene file") from None
-    except OSError as e:
-        raise InputError(f"{p}: cannot read scene: {e.strerror or e}") from None
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise InputError(f"{p}: not valid JSON: {e.msg} at line {e.lineno} column {e.colno}") from None
-    return Scene.from_dict(doc, source=p)
+    return Scene.from_dict(read_json(path, "scene"), source=Path(path))
 
 
 def scene_from(obj: "Scene | Mapping[str, Any] | str | Path") -> Scene:
