@@ -487,7 +487,17 @@ def run_frames(
     NprError
         The first failing frame's error (unless ``skip_bad_frames``).
     """
-    make_plan(graph, outputs)  # validate once, up front, in this process
+    plan = make_plan(graph, outputs)  # validate once, up front, in this process
+    if len(frames) > 1:
+        types = reg.registry()
+        for n in plan.order:
+            nt = types[graph.nodes[n].op]
+            if nt.sink and not graph.nodes[n].disable and plan.frame_dependent[n] \
+                    and not nt.frame_dependent(plan.params[n]):
+                raise GraphError(
+                    f"nodes.{n}: {nt.name} '{n}' would write the same file for each of the {len(frames)} frames; "
+                    "give its file a frame token (shot.####.exr) or render one frame"
+                )
     report = RunReport()
     t0 = time.perf_counter()
     total = len(frames)
@@ -548,7 +558,10 @@ class _FrameError(NprError):
 
 
 def frames_for(graph: Graph, spec: str | None) -> list[int | None]:
-    """The frames to render: ``spec``, else the graph's ``frames``, else the Read sequences' frames on disk.
+    """The frames to render: ``spec``, else the graph's ``frames``, else the range the Read sequences cover on disk.
+
+    The range runs from the first to the last frame found, so a frame missing in between is an
+    error naming it (or a skipped frame with ``skip_bad_frames``), not a silent gap.
 
     Raises
     ------
@@ -561,16 +574,19 @@ def frames_for(graph: Graph, spec: str | None) -> list[int | None]:
         return list(sequence.parse_frames(spec))
     if graph.frames:
         return list(sequence.parse_frames(graph.frames))
-    found: list[int] | None = None
+    lo: int | None = None
+    hi: int | None = None
     for n, s in graph.nodes.items():
         if s.op != "Read" or "file" not in s.params:
             continue
         pattern = str(reg.Context(base_dir=graph.base_dir).resolve_path(s.params["file"]))
         if sequence.parse_pattern(pattern).is_sequence:
             frames = sequence.resolve_frames(pattern, None)
-            found = frames if found is None else sorted(set(found) & set(frames))
-    if found is None:
+            lo = frames[0] if lo is None else max(lo, frames[0])
+            hi = frames[-1] if hi is None else min(hi, frames[-1])
+    if lo is None or hi is None:
         return [None]
-    if not found:
+    if hi < lo:
         raise GraphError("the Read sequences share no frames on disk; give --frames")
-    return list(found)
+    # The whole range: a frame missing inside it is reported (or skipped), never silently dropped.
+    return list(range(lo, hi + 1))

@@ -104,6 +104,7 @@ class Param:
     doc: str = ""
     pixel_sized: bool = False
     nullable: bool = False
+    validator: Callable[[Any, str], Any] | None = None
 
     # -- constructors --------------------------------------------------------
     @classmethod
@@ -150,9 +151,19 @@ class Param:
     def channels(cls, name: str, default: Sequence[str] | str, *, doc: str = "") -> "Param":
         return cls(name, "channels", default, doc=doc)
 
+    def with_check(self, validator: Callable[[Any, str], Any]) -> "Param":
+        """This param with an extra check run after the type check, at validation time.
+
+        ``validator(value, label)`` returns the (possibly normalised) value or
+        raises :class:`ParamError` naming the label, the value and what is allowed.
+        """
+        from dataclasses import replace
+
+        return replace(self, validator=validator)
+
     # -- checking ------------------------------------------------------------
     def check(self, value: Any, where: str = "") -> Any:
-        """Validate and normalise a value.
+        """Validate and normalise a value (type, range, choices, then the extra check).
 
         Parameters
         ----------
@@ -171,6 +182,12 @@ class Param:
         ParamError
             With the knob, the value and what was expected.
         """
+        v = self._check_type(value, where)
+        if self.validator is not None and v is not None:
+            v = self.validator(v, where or self.name)
+        return v
+
+    def _check_type(self, value: Any, where: str = "") -> Any:
         label = where or self.name
         if value is None and self.nullable:
             return None
@@ -241,18 +258,47 @@ class Param:
     def parse(self, text: str, where: str = "") -> Any:
         """Parse a command-line string (``--set node.knob=VALUE``) and check it.
 
-        JSON is tried first (numbers, lists, true/false, objects); otherwise
-        the text is taken as a string.
+        JSON first (numbers, ``[lists]``, ``true``/``false``, ``{objects}``);
+        otherwise the words a knob string accepts: ``0/1/on/off/yes/no/True``
+        for booleans, space- or comma-separated numbers for colours and
+        lists, comma-separated names for channels, plain text for strings.
+
+        Examples
+        --------
+        >>> Param.color("c", [0, 0, 0, 1]).parse("1 0.5 0")
+        [1.0, 0.5, 0.0, 1.0]
+        >>> Param.bool("b", False).parse("on")
+        True
+        >>> Param.channels("ch", ["rgba"]).parse('["depth", "normal"]')
+        ['depth', 'normal']
         """
-        if self.type in ("str", "path", "choice"):
-            value: Any = text
-        elif self.type == "channels":
+        t = self.type
+        if t in ("str", "path", "choice"):
+            return self.check(text, where)
+        try:
+            value: Any = json.loads(text)
+        except ValueError:
             value = text
-        else:
+        if t == "bool":
+            if isinstance(value, str) or (isinstance(value, int) and not isinstance(value, bool) and value in (0, 1)):
+                word = str(value).strip().lower()
+                if word in ("1", "true", "on", "yes"):
+                    value = True
+                elif word in ("0", "false", "off", "no"):
+                    value = False
+        elif t in ("color", "floats") and isinstance(value, str):
+            words = value.replace(",", " ").split()
             try:
-                value = json.loads(text)
+                nums = [float(w) for w in words]
             except ValueError:
-                value = text
+                nums = None
+            if nums:
+                value = nums[0] if (t == "color" and len(nums) == 1) else nums
+        elif t in ("int", "float") and isinstance(value, str):
+            try:
+                value = float(value) if t == "float" else int(value)
+            except ValueError:
+                pass
         return self.check(value, where)
 
     def describe(self) -> dict[str, Any]:

@@ -146,11 +146,18 @@ def test_nan_inf_never_leak_silently(shared_data, tmp_path, capsys):
     }, "outputs": {"main": "write"}}))
     assert main(["run", str(g), "-q"]) == 0
     err = capsys.readouterr().err
-    assert "non-finite values" in err and "NaN -> 0" in err
+    assert "NaN, infinite or beyond half's range" in err and "NaN -> 0" in err
     planes = read_exr(tmp_path / "o.exr")
     assert all(np.isfinite(p).all() for p in planes.values())
     assert main(["run", str(g), "-q", "--set", "write.nonfinite=error"]) == 1
-    assert "non-finite" in capsys.readouterr().err
+    assert "NaN, infinite" in capsys.readouterr().err
+    # finite values beyond half's range would turn into inf in a half EXR: same policy
+    assert main(["run", str(g), "-q", "--set", "grade.gain=1e6", "--set", "write.pixel_type=half",
+                 "--set", f"write.file={tmp_path / 'big.exr'}"]) == 0
+    assert "beyond half's range" in capsys.readouterr().err
+    big = read_exr(tmp_path / "big.exr")
+    assert all(np.isfinite(p).all() for p in big.values())
+    assert max(float(np.abs(p).max()) for p in big.values()) == 65504.0
     assert main(["run", str(g), "-q", "--set", "write.nonfinite=keep",
                  "--set", f"write.file={tmp_path / 'k.exr'}"]) == 0
     kept = read_exr(tmp_path / "k.exr")

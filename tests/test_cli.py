@@ -168,3 +168,79 @@ def test_console_script_exit_codes(tmp_path):
     assert r.stderr.startswith("npr-comp: error: ")
     r = subprocess.run([str(exe), "frobnicate"], capture_output=True, text=True)
     assert r.returncode == 2
+
+
+def test_output_errors_are_one_line(tmp_path, seq, capsys):
+    g = outline_graph(tmp_path, seq)
+    (tmp_path / "adir").mkdir()
+    (tmp_path / "afile").write_text("x")
+    cases = [
+        ["run", str(g), "--frames", "1", "-q", "--output", str(tmp_path / "adir")],  # a folder, no extension
+        ["run", str(g), "--frames", "1", "-q", "--output", str(tmp_path / "afile" / "x.png")],  # parent is a file
+    ]
+    (tmp_path / "isdir.png").mkdir()
+    cases.append(["run", str(g), "--frames", "1", "-q", "--output", str(tmp_path / "isdir.png")])
+    for argv in cases:
+        assert main(argv) == 1, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("npr-comp: error: "), err
+    bad = tmp_path / "bin.json"
+    bad.write_bytes(b"\xff\xfe\x00{")
+    assert main(["run", str(bad)]) == 1
+    assert "not UTF-8" in capsys.readouterr().err
+
+
+def test_still_output_for_several_frames_is_refused(tmp_path, seq, capsys):
+    g = outline_graph(tmp_path, seq, out="still.png")
+    assert main(["run", str(g), "--frames", "1-3", "-q"]) == 1
+    assert "would write the same file for each of the 3 frames" in capsys.readouterr().err
+    assert main(["run", str(g), "--frames", "2", "-q"]) == 0
+
+
+def test_gap_inside_the_sequence_is_reported(tmp_path, capsys):
+    pattern = write_sphere_sequence(tmp_path / "gap", [1, 2, 4])
+    g = outline_graph(tmp_path, pattern)
+    assert main(["run", str(g), "-q"]) == 1
+    assert "shot.0003.exr: no such file" in capsys.readouterr().err
+    assert main(["run", str(g), "-q", "--skip-bad-frames"]) == 0
+    assert "skipped 1 bad frame(s): 3" in capsys.readouterr().err
+    # every frame bad: nothing written is a failure even when skipping
+    assert main(["run", str(g), "-q", "--skip-bad-frames", "--frames", "7-8"]) == 1
+    assert "no frame was written" in capsys.readouterr().err
+
+
+def test_set_values_parse_like_knob_strings(tmp_path, seq):
+    g = outline_graph(tmp_path, seq, out="o.####.exr")
+    assert main(["run", str(g), "--frames", "1", "-q", "--set", "outline.use_depth=0", "--set", "outline.color=1 0 0",
+                 "--set", 'write.channels=["rgba", "depth"]']) == 0
+    from npr_comp.io.exr import probe_exr
+
+    names = {c.name: c.pixel_type for c in probe_exr(tmp_path / "o.0001.exr").parts[0].channels}
+    assert names == {"R": "half", "G": "half", "B": "half", "A": "half", "Z": "float"}  # pixel_type auto
+
+
+def test_validate_checks_string_and_json_knobs(tmp_path, capsys):
+    g = graph_file(tmp_path, {
+        "read": {"op": "Read", "params": {"file": "x.####.exr", "depth_background": "bogus", "aovs": {"bogusrole": "Z"},
+                                          "world_to_camera": [1, 0, 0]}},
+        "write": {"op": "Write", "inputs": {"image": "read"}, "params": {"file": "y.bmp", "bits": 12}},
+    })
+    assert main(["validate", str(g)]) == 1
+    err = capsys.readouterr().err
+    assert "5 problem(s)" in err
+    for bit in ("depth_background", "unknown role 'bogusrole'", "16 numbers", "unsupported extension", "bits: 12"):
+        assert bit in err, bit
+
+
+def test_read_camera_knobs_override_the_header(tmp_path, seq):
+    from npr_comp.evaluate import Evaluator
+    from npr_comp.graph import load_graph
+
+    g = load_graph(outline_graph(tmp_path, seq))
+    # a camera 10 units up the z axis, as OpenEXR stores it (row vectors, camera looking along +z)
+    w2c = [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, -1, 0, 0, 0, 10, 1]
+    g.nodes["read"].params.update({"world_to_camera": w2c, "yfov": 30.0, "far": 50.0})
+    out = Evaluator(g).evaluate(["read"], frame=1)["read"]
+    cam = out.meta.camera
+    np.testing.assert_allclose(cam.world_to_camera @ [0, 0, 0, 1], [0, 0, -10, 1], atol=1e-9)
+    assert cam.far == 50.0 and abs(cam.yfov - np.radians(30)) < 1e-9

@@ -123,9 +123,9 @@ def test_knob_errors_as_nuke_users_expect(s):
     with pytest.raises(ParamError, match=r"Outline1.normal_threshold: 200(\.0)? is out of range \[0.01, 179.99\]"):
         o["normal_threshold"].setValue(200)
     w = nuke.nodes.Write()
-    with pytest.raises(ParamError, match='Write1.pixel_type: "tga" is not one of half, float'):
+    with pytest.raises(ParamError, match='Write1.pixel_type: "tga" is not one of auto, half, float'):
         w["pixel_type"].setValue("tga")
-    assert w["pixel_type"].values() == ["half", "float"] and w["pixel_type"].Class() == "Enumeration_Knob"
+    assert w["pixel_type"].values() == ["auto", "half", "float"] and w["pixel_type"].Class() == "Enumeration_Knob"
     with pytest.raises(UnknownOpError, match="unknown op 'Outlin' \\(did you mean 'Outline'\\?\\)") as e:
         nuke.nodes.Outlin()
     assert isinstance(e.value, AttributeError) and not hasattr(nuke.nodes, "Nope")

@@ -7,7 +7,7 @@ import logging
 import os
 from pathlib import Path
 
-from ..errors import GraphError, ParamError
+from ..errors import GraphError, InputError, ParamError
 from ..evaluate import frames_for, run_frames
 from ..graph import Graph, load_graph
 from ..registry import get
@@ -102,4 +102,6 @@ def main(args: argparse.Namespace) -> int:
         for op, s in sorted(report.op_seconds.items(), key=lambda x: -x[1]):
             print(f"npr-comp: profile: {op:<16} {s:8.3f} s")
     report.log_summary(quiet=args.quiet)
+    if report.skipped and not report.frames:
+        raise InputError(f"no frame was written: all {len(report.skipped)} frame(s) failed")
     return 0

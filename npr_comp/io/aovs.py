@@ -317,7 +317,7 @@ def _read_flat(
 ) -> Image:
     """PNG / TIFF / JPEG: channels R,G,B[,A], role beauty."""
     if view is not None:
-        raise InputError(f"{source}: no view '{view}': the file is not multi-view (read it with view=None)")
+        raise InputError(f"{source}: no view '{view}': the file is not multi-view (leave the view unset: no --view, Read view '')")
     a = read_image(source)
     c = a.shape[2]
     if c == 1:
@@ -458,7 +458,7 @@ def describe(path: str | os.PathLike[str]) -> str:
         if camera.yfov is not None:
             bits.append(f"yfov {math.degrees(camera.yfov):.3f} deg")
         if camera.near is not None or camera.far is not None:
-            bits.append(f"near {camera.near} far {camera.far}")
+            bits.append(f"near {camera.near:g} far {camera.far:g}" if camera.near is not None and camera.far is not None else f"near {camera.near} far {camera.far}")
         bits.append("worldToCamera" if camera.world_to_camera is not None else "no worldToCamera")
         bits.append("worldToNDC" if camera.world_to_ndc is not None else "no worldToNDC")
         lines.append("camera: " + ", ".join(bits))

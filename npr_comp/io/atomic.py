@@ -11,6 +11,8 @@ import secrets
 from collections.abc import Iterator
 from contextlib import contextmanager
 
+from ..errors import InputError
+
 __all__ = ["atomic_write", "temp_path_for"]
 
 
@@ -77,11 +79,19 @@ def atomic_write(path: str | os.PathLike[str]) -> Iterator[str]:
     path = os.fspath(path)
     directory = os.path.dirname(path)
     if directory:
-        os.makedirs(directory, exist_ok=True)
+        try:
+            os.makedirs(directory, exist_ok=True)
+        except OSError as e:
+            raise InputError(f"{path}: cannot create the folder {directory}: {e.strerror or e}") from None
+    if os.path.isdir(path):
+        raise InputError(f"{path}: is a folder, not a file")
     tmp = temp_path_for(path)
     try:
         yield tmp
-        os.replace(tmp, path)
+        try:
+            os.replace(tmp, path)
+        except OSError as e:
+            raise InputError(f"{path}: cannot write: {e.strerror or e}") from None
     except BaseException:
         try:
             os.remove(tmp)

@@ -264,7 +264,7 @@ class ExrInfo:
         """
         if not self.views:
             if view is not None:
-                raise InputError(f"{self.path}: no view '{view}': the file is not multi-view (read it with view=None)")
+                raise InputError(f"{self.path}: no view '{view}': the file is not multi-view (leave the view unset: no --view, Read view '')")
             entries = [(c.name, p.index, c.name, 0) for p in self.parts for c in p.channels]
             return self._resolve(entries)
         if view is None:

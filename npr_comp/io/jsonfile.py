@@ -40,6 +40,8 @@ def read_json(path: str | Path, what: str = "JSON") -> Any:
         raise InputError(f"{p}: no such {what} file") from None
     except OSError as e:
         raise InputError(f"{p}: cannot read {what}: {e.strerror or e}") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{p}: not a {what} file: not UTF-8 text (expected JSON)") from None
     try:
         return json.loads(text)
     except json.JSONDecodeError as e:

@@ -83,7 +83,8 @@ ROLE_RULES: dict[str, RoleRule] = {
     "id": RoleRule("single", (r"id", r"object_?id", r"indexob(?:\.[xrv])?", _ANY + r"indexob(?:\.[xrv])?", _ANY + r"(?:object_?)?id")),
     "beauty": RoleRule("layer", (r"", r"rgba?", r"beauty", r"combined", _ANY + r"combined", _ANY + r"beauty", _ANY + r"rgba?"), (_RGB,), ("a",)),
     "albedo": RoleRule("layer", (r"albedo", r"diffuse_?albedo", r"diffcol", _ANY + r"diffcol", _ANY + r"(?:diffuse_?)?albedo"), (_RGB, _XYZ)),
-    "shadow": RoleRule("matte", (r"(?:[^.]+\.)?shadows?(?:[_.][^.]+)?",)),
+    # shadow, shadows, shadow.sun, shadow_key, shadowMatte, shadowKey, shadowmask.R, ViewLayer.Shadow.R
+    "shadow": RoleRule("matte", (r"(?:[^.]+\.)?shadow\w*(?:[_.][^.]+)?",)),
     "selfshadow": RoleRule("matte", (r"(?:[^.]+\.)?self_?shadows?(?:[_.][^.]+)?",)),
     "backdepth": RoleRule("single", (r"back_?z", r"back_?depth", r"back_?z\.z", r"back_?depth\.z", _ANY + r"back_?(?:z|depth)(?:\.z)?")),
 }

@@ -8,13 +8,14 @@ from typing import Any
 
 import numpy as np
 
-from ..camera import camera_attributes
-from ..errors import ChannelError, InputError
+from ..camera import camera_attributes, camera_from_attributes
+from ..errors import ChannelError, InputError, ParamError
 from ..image import ROLES, Image
 from ..io import sequence
 from ..io.aovs import read_aovs
 from ..io.exr import probe_exr, write_exr
-from ..io.images import write_image
+from ..io.images import FORMATS, write_image
+from ..ops.depth import parse_depth_background
 from ..registry import ALL, Context, Input, Param, node
 
 DEPTH_BACKGROUND_DOC = (
@@ -23,6 +24,47 @@ DEPTH_BACKGROUND_DOC = (
 )
 COMPRESSIONS = ("none", "rle", "zips", "zip", "piz", "pxr24", "b44", "b44a", "dwaa", "dwab")
 EXR_EXTS = (".exr", ".sxr", ".mxr")
+
+
+def _check_depth_background(v: Any, label: str) -> Any:
+    try:
+        parse_depth_background(v)
+    except (ParamError, ValueError) as e:
+        raise ParamError(f"{label}: {e}") from None
+    return v
+
+
+def _check_aovs(v: Any, label: str) -> Any:
+    if not isinstance(v, Mapping):
+        raise ParamError(f"{label}: expected an object {{role: channel | [channels]}}, got {v!r}")
+    for role, chans in v.items():
+        if role not in ROLES:
+            raise ParamError(f"{label}: unknown role '{role}'; roles: {', '.join(ROLES)}")
+        if not (isinstance(chans, str) or (isinstance(chans, list) and all(isinstance(c, str) for c in chans))):
+            raise ParamError(f"{label}.{role}: expected a channel name, a comma list or a list of names, got {chans!r}")
+    return v
+
+
+def _check_matrix(v: Any, label: str) -> Any:
+    if v and len(v) != 16:
+        raise ParamError(f"{label}: expected 16 numbers (a 4x4 matrix, OpenEXR row-vector order) or [], got {len(v)}")
+    return v
+
+
+_WRITE_EXTS = tuple(sorted(set(FORMATS) | {".sxr", ".mxr"}))
+
+
+def _check_output_file(v: Any, label: str) -> Any:
+    ext = os.path.splitext(v)[1].lower()
+    if v and ext not in _WRITE_EXTS:
+        raise ParamError(f"{label}: {v!r} has an unsupported extension; expected one of {', '.join(_WRITE_EXTS)}")
+    return v
+
+
+def _check_bits(v: Any, label: str) -> Any:
+    if v not in (0, 8, 16, 32):
+        raise ParamError(f"{label}: {v} is not one of 0 (the format's default), 8, 16, 32")
+    return v
 
 
 def _frame_file(params: Mapping[str, Any], ctx: Context) -> str:
@@ -53,18 +95,27 @@ def _read_fingerprint(params: Mapping[str, Any], ctx: Context) -> Any:
     params=[
         Param.path("file", "", doc="EXR file or frame pattern (shot.####.exr, %04d, @@@@, $F4); PNG/TIFF/JPEG too."),
         Param.str("view", "", doc="View (stereo eye) to read; empty: the hero (first) view."),
-        Param.json("aovs", {}, doc="Role overrides: {role: channel | [channels] | layer prefix}, e.g. {\"depth\": \"depth.Z\"}."),
-        Param.str("depth_background", "auto", doc=DEPTH_BACKGROUND_DOC),
+        Param.json("aovs", {}, doc="Role overrides: {role: channel | [channels] | layer prefix}, e.g. {\"depth\": \"depth.Z\"}.").with_check(_check_aovs),
+        Param.str("depth_background", "auto", doc=DEPTH_BACKGROUND_DOC).with_check(_check_depth_background),
         Param.choice("normal_space", "auto", ["auto", "camera", "world"],
                      doc="Space of the normal AOV; auto: header attribute, naming, then which way visible normals face."),
         Param.float("fill", 0.0, doc="Value of pixels outside the data window."),
+        Param.floats("world_to_camera", [], doc="Camera matrix overriding the header's worldToCamera: 16 numbers, "
+                     "OpenEXR's convention (row vectors, camera looking along +z); [] = from the file.").with_check(_check_matrix),
+        Param.floats("world_to_ndc", [], doc="Projection overriding the header's worldToNDC: 16 numbers, OpenEXR's "
+                     "convention (NDC [0, 1] across the display window, y down); [] = from the file.").with_check(_check_matrix),
+        Param.float("yfov", 0.0, min=0.0, max=179.0, unit="deg",
+                    doc="Vertical field of view overriding the header's; 0 = from the file."),
+        Param.float("near", 0.0, min=0.0, unit="world", doc="Near clip overriding the header's; 0 = from the file."),
+        Param.float("far", 0.0, min=0.0, unit="world", doc="Far clip overriding the header's (depth_background 'far'); 0 = from the file."),
     ],
     category="io",
     uses_frame=_is_sequence,
     fingerprint=_read_fingerprint,
 )
 def read(ctx: Context, *, file: str, view: str, aovs: Any, depth_background: str, normal_space: str,
-         fill: float) -> Image:
+         fill: float, world_to_camera: list[float], world_to_ndc: list[float], yfov: float, near: float,
+         far: float) -> Image:
     """Read AOVs from an EXR (or image) file or one frame of a sequence.
 
     Loads only the channels that the nodes downstream consume (their roles
@@ -75,8 +126,7 @@ def read(ctx: Context, *, file: str, view: str, aovs: Any, depth_background: str
         raise InputError("Read: the 'file' knob is empty")
     path = _frame_file({"file": file}, ctx)
     if not os.path.exists(path):
-        where = f"frame {ctx.frame}: " if ctx.frame is not None else ""
-        raise InputError(f"{where}{path}: no such file")
+        raise InputError(f"{path}: no such file")
     if aovs is not None and not isinstance(aovs, Mapping):
         raise InputError("Read: the 'aovs' knob must be an object {role: channel}")
     need = ctx.channels or {"all": True}
@@ -85,6 +135,7 @@ def read(ctx: Context, *, file: str, view: str, aovs: Any, depth_background: str
         roles = sorted(need.get("roles", ()))
         channels = sorted(need.get("channels", ()))
     info = probe_exr(path) if path.lower().endswith(EXR_EXTS) else None
+    overrides = _camera_overrides(world_to_camera, world_to_ndc, yfov, near, far)
     img = read_aovs(
         path,
         None,
@@ -99,10 +150,30 @@ def read(ctx: Context, *, file: str, view: str, aovs: Any, depth_background: str
     )
     available = tuple(info.view_channels(view or None)) if info is not None else img.names
     meta = img.meta.evolve(frame=ctx.frame, available=available)
+    if overrides:
+        attrs = dict(img.meta.attributes)
+        attrs.update(overrides)
+        meta = meta.evolve(camera=camera_from_attributes(attrs), attributes=attrs)
     if not img.names and info is not None:  # nothing needed but the size (e.g. a format input)
         x0, y0, x1, y1 = info.display_window
         return Image({}, meta, shape=(y1 - y0 + 1, x1 - x0 + 1))
     return Image(img.channels, meta)
+
+
+def _camera_overrides(w2c: list[float], w2n: list[float], yfov: float, near: float, far: float) -> dict[str, Any]:
+    """Header attributes given as Read knobs (they win over the file's)."""
+    out: dict[str, Any] = {}
+    if w2c:
+        out["worldToCamera"] = np.asarray(w2c, np.float64).reshape(4, 4)
+    if w2n:
+        out["worldToNDC"] = np.asarray(w2n, np.float64).reshape(4, 4)
+    if yfov > 0:
+        out["npr:yfov"] = float(np.radians(yfov))
+    if near > 0:
+        out["npr:near"] = near
+    if far > 0:
+        out["npr:far"] = far
+    return out
 
 
 def _write_channels(img: Image, wanted: list[str]) -> list[str]:
@@ -131,32 +202,64 @@ def _write_needs(params: Mapping[str, Any]) -> list[str]:
     return out
 
 
-def _nonfinite(planes: dict[str, np.ndarray], policy: str, limit: float, ctx: Context) -> dict[str, np.ndarray]:
-    bad = {k: int(np.count_nonzero(~np.isfinite(v))) for k, v in planes.items()}
+def _nonfinite(planes: dict[str, np.ndarray], policy: str, half: set[str], ctx: Context) -> dict[str, np.ndarray]:
+    """Apply the Write's non-finite policy; values beyond half's range count for half channels."""
+    big = np.float32(65504.0)
+    fmax = np.float32(np.finfo(np.float32).max)
+    bad: dict[str, int] = {}
+    for k, v in planes.items():
+        n = int(np.count_nonzero(~np.isfinite(v)))
+        if k in half:
+            with np.errstate(invalid="ignore"):
+                n += int(np.count_nonzero(np.isfinite(v) & (np.abs(v) > big)))
+        if n:
+            bad[k] = n
     total = sum(bad.values())
     if not total or policy == "keep":
         return planes
-    where = ", ".join(f"{k}: {v}" for k, v in bad.items() if v)
+    where = ", ".join(f"{k}: {v}" for k, v in bad.items())
+    what = f"frame {ctx.frame}" if ctx.frame is not None else "the image"
     if policy == "error":
-        raise InputError(f"frame {ctx.frame}: {total} non-finite values (NaN/inf) in the output ({where})")
+        raise InputError(f"{what}: {total} values are NaN, infinite or beyond half's range ({where}); "
+                         "nonfinite=replace or keep writes them")
     ctx.warn_once(
         "nonfinite",
-        f"frame {ctx.frame}: {total} non-finite values ({where}) written as NaN -> 0, +-inf -> +-{limit:g} "
-        "(nonfinite=keep writes them as they are; later frames are not reported)",
+        f"{what}: {total} values NaN, infinite or beyond half's range ({where}) written as NaN -> 0, "
+        "+-inf -> +-largest finite (nonfinite=keep writes them as they are; later frames are not reported)",
     )
-    return {k: (np.nan_to_num(v, nan=0.0, posinf=limit, neginf=-limit) if bad[k] else v) for k, v in planes.items()}
+    out = {}
+    for k, v in planes.items():
+        if k in bad:
+            lim = big if k in half else fmax
+            v = np.clip(np.nan_to_num(v, nan=0.0, posinf=lim, neginf=-lim), -lim, lim)
+        out[k] = v
+    return out
+
+
+_FLOAT_ROLES = ("depth", "position", "normal", "backdepth")
+
+
+def _pixel_types(image: Image, names: list[str], pixel_type: str) -> dict[str, str]:
+    """Per-channel EXR pixel types: ``auto`` keeps ids exact (uint) and geometry in float."""
+    if pixel_type != "auto":
+        return {n: pixel_type for n in names}
+    roles = image.meta.roles
+    floats = {c for r in _FLOAT_ROLES for c in roles.get(r, ())}
+    ids = set(roles.get("id", ()))
+    return {n: "uint" if n in ids else "float" if n in floats else "half" for n in names}
 
 
 @node(
     "Write",
     inputs=[Input("image", needs=_write_needs, passthrough=False, doc="Image to write.")],
     params=[
-        Param.path("file", "", doc="Output file or frame pattern; the format follows the extension (exr, png, tif, jpg)."),
+        Param.path("file", "", doc="Output file or frame pattern; the format follows the extension (exr, png, tif, jpg).").with_check(_check_output_file),
         Param.channels("channels", ["rgba"],
                        doc="What to write: rgba, rgb, all, role names (depth, normal, ...) or channel names."),
-        Param.choice("pixel_type", "half", ["half", "float"], doc="EXR pixel type."),
+        Param.choice("pixel_type", "auto", ["auto", "half", "float"],
+                     doc="EXR pixel type; auto: uint for ids, float for depth/position/normals, half for the rest."),
         Param.choice("compression", "zip", COMPRESSIONS, doc="EXR compression."),
-        Param.int("bits", 0, min=0, max=32, doc="Bits per channel for PNG/TIFF (8 or 16; 32 = float TIFF); 0: the format's default."),
+        Param.int("bits", 0, min=0, max=32, doc="Bits per channel for PNG/TIFF (8 or 16; 32 = float TIFF); 0: the format's default.").with_check(_check_bits),
         Param.choice("srgb", "auto", ["auto", "on", "off"], doc="Encode to sRGB for display formats (auto: on for PNG/TIFF/JPEG, off for EXR)."),
         Param.choice("nonfinite", "replace", ["replace", "error", "keep"],
                      doc="NaN/inf in the output: replace (NaN -> 0, inf -> largest finite, with a warning), error, or keep."),
@@ -180,15 +283,16 @@ def write(ctx: Context, image: Image, *, file: str, channels: list[str], pixel_t
         raise ChannelError(f"nothing to write: no channels among {channels}; channels present: {', '.join(image.names)}")
     planes = {n: image[n] for n in names}
     is_exr = path.lower().endswith(EXR_EXTS)
-    limit = 65504.0 if (is_exr and pixel_type == "half") else float(np.finfo(np.float32).max)
-    planes = _nonfinite(planes, nonfinite, limit, ctx)
+    types = _pixel_types(image, names, pixel_type) if is_exr else {}
+    planes = _nonfinite(planes, nonfinite, {n for n, t in types.items() if t == "half"}, ctx)
     if is_exr:
         # npr_comp's own metadata (lights, foreground ids, ...) travels with the pixels
         attrs = {k: v for k, v in image.meta.attributes.items() if k.startswith("npr:")}
         if image.meta.camera is not None:
             attrs.update(camera_attributes(image.meta.camera))
-        write_exr(path, planes, pixel_type=pixel_type, compression=compression, attributes=attrs,
-                  display_origin=image.meta.display_origin)
+        with np.errstate(over="ignore"):  # nonfinite=keep: values beyond half become inf, as asked
+            write_exr(path, planes, pixel_type=types, compression=compression, attributes=attrs,
+                      display_origin=image.meta.display_origin)
     else:
         pix = np.stack([planes[n] for n in names], axis=-1) if len(names) > 1 else planes[names[0]]
         write_image(path, pix, bits=bits or None, srgb=None if srgb == "auto" else srgb == "on")

@@ -16,6 +16,8 @@ from __future__ import annotations
 import os
 from typing import Any
 
+from ..errors import NprError
+
 
 def ensure_platform() -> str | None:
     """Choose PyOpenGL's platform: ``egl`` when unset and there is no display.
@@ -29,7 +31,30 @@ def ensure_platform() -> str | None:
 
 ensure_platform()
 
-__all__ = ["render_frame", "write_frame", "load_scene", "Scene", "SceneError", "PASSES", "ensure_platform"]
+__all__ = ["render_frame", "write_frame", "load_scene", "Scene", "SceneError", "PASSES", "ensure_platform",
+           "GLError", "gl_hint", "load_gl"]
+
+
+class GLError(NprError):
+    """OpenGL could not be set up (no EGL/Mesa, a driver without float targets...)."""
+
+
+def load_gl() -> Any:
+    """PyOpenGL's ``OpenGL.GL`` module, or :class:`GLError` with what to install."""
+    ensure_platform()
+    try:
+        from OpenGL import GL
+    except (ImportError, OSError, AttributeError) as e:  # no libGL/libEGL: PyOpenGL fails to load
+        raise GLError(f"cannot load OpenGL: {type(e).__name__}: {e}. {gl_hint()}") from None
+    return GL
+
+
+def gl_hint() -> str:
+    """What to install (or set) when no OpenGL context can be made."""
+    plat = os.environ.get("PYOPENGL_PLATFORM", "(display)")
+    extra = "" if plat == "egl" else " (or set PYOPENGL_PLATFORM=egl to render without the display)"
+    return (f"PYOPENGL_PLATFORM={plat}; headless rendering needs EGL and Mesa: apt-get install libegl1 libgl1 "
+            f"libegl-mesa0 libgl1-mesa-dri libgbm1{extra}; see docs/renderer.md")
 
 
 def __getattr__(name: str) -> Any:

@@ -15,19 +15,13 @@ from typing import Any
 
 import numpy as np
 
-from . import ensure_platform
+from . import GLError, ensure_platform, gl_hint
 
 ensure_platform()
 
 from OpenGL import GL as gl  # noqa: E402
 
-from ..errors import NprError  # noqa: E402
-
 __all__ = ["GLError", "Context", "Program", "Target", "MeshBuffers"]
-
-
-class GLError(NprError):
-    """OpenGL could not be set up (no EGL/Mesa, a driver without float targets...)."""
 
 
 _FORMATS = {
@@ -209,15 +203,7 @@ class Context:
 
             self.offscreen = pyrender.OffscreenRenderer(int(width), int(height))
         except Exception as e:  # EGL missing, no device, ...
-            import os
-
-            plat = os.environ.get("PYOPENGL_PLATFORM", "(display)")
-            hint = "" if plat == "egl" else " (or set PYOPENGL_PLATFORM=egl to render without the display)"
-            raise GLError(
-                f"cannot create an OpenGL context (PYOPENGL_PLATFORM={plat}): {type(e).__name__}: {e}. "
-                "Headless rendering needs EGL and Mesa: apt-get install libegl1 libgl1 libegl-mesa0 "
-                f"libgl1-mesa-dri libgbm1{hint}; see docs/renderer.md"
-            ) from e
+            raise GLError(f"cannot create an OpenGL context: {type(e).__name__}: {e}. {gl_hint()}") from e
         self.programs: dict[Any, Program] = {}
         self.targets: OrderedDict[Any, Target] = OrderedDict()
         self.meshes: OrderedDict[Any, MeshBuffers] = OrderedDict()

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import NprError, ParamError
-from . import ensure_platform
+from . import ensure_platform, load_gl
 from .passes import GEOMETRY_PASSES, PIXEL_TYPES, PassRequest, light_views, pass_channels, resolve_passes
 from .scene import FrameState, ObjectState, Scene, scene_from
 
@@ -140,6 +140,7 @@ class Renderer:
     @property
     def ctx(self) -> Any:
         if self._ctx is None:
+            load_gl()  # a clear GLError when PyOpenGL cannot load its libraries
             from .gl import Context
 
             self._ctx = Context()
@@ -172,7 +173,7 @@ class Renderer:
         (channels, timings)
             Channel name -> ``(H, W)`` float32; stage -> seconds.
         """
-        from OpenGL import GL as gl
+        gl = load_gl()
 
         from .passes import BACK_FRAGMENT, FULLSCREEN_VERTEX, LIGHT_FRAGMENT, VERTEX_SHADER, geometry_fragment, light_pass_fragment
 
@@ -316,7 +317,7 @@ class Renderer:
 
         They fit a directional light's map to what the camera sees.
         """
-        from OpenGL import GL as gl
+        gl = load_gl()
 
         step = max(1, int(math.ceil(max(gtarget.width, gtarget.height) / 512)))
         w, h = -(-gtarget.width // step), -(-gtarget.height // step)
@@ -693,6 +694,9 @@ def render_sequence(scene: "Scene | str | Path", output: str, frames: Iterable[i
     if not pass_channels(req):
         raise ParamError(f"nothing to render: the passes {passes!r} give no channels for this scene "
                          f"(lights: {', '.join(sc.light_names) or 'none'})")
+    if not str(output).lower().endswith((".exr", ".sxr", ".mxr")):
+        raise ParamError(f"output {str(output)!r}: AOVs are written as OpenEXR; give a .exr file or pattern "
+                         "(render the AOVs, then `npr-comp run` a graph to get PNG/TIFF/JPEG)")
     pat = parse_pattern(output)
     if not pat.is_sequence and len(frames) > 1:
         raise ParamError(f"output {output!r} has no frame token (####, %04d, @@@@, $F4) but {len(frames)} frames are rendered")

@@ -178,3 +178,15 @@ def test_parse_aov_overrides():
         parse_aov_overrides(["depth"])
     with pytest.raises(ParamError, match="unknown AOV role"):
         parse_aov_overrides({"color": "R"})
+
+
+@pytest.mark.parametrize("names,expect", [
+    (["shadowMatte"], ("shadowMatte",)),
+    (["shadowKey", "shadowFill"], ("shadowFill", "shadowKey")),
+    (["shadowmask.R", "shadowmask.G", "shadowmask.B"], ("shadowmask.R",)),
+    (["selfshadow.sun", "shadow.sun"], ("shadow.sun",)),
+])
+def test_shadow_matte_naming_variants(names, expect):
+    roles = detect_roles(names)
+    assert tuple(sorted(roles["shadow"])) == tuple(sorted(expect))
+    assert "selfshadow.sun" not in roles["shadow"]

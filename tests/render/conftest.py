@@ -78,3 +78,29 @@ class _Helpers:
 def h() -> type[_Helpers]:
     """The scene builders above (test modules cannot import conftest under --import-mode=importlib)."""
     return _Helpers
+
+
+_GL_PROBLEM: list[str | None] = []
+
+
+def _gl_problem() -> str | None:
+    """Why no OpenGL context can be made here (None: it can); probed once."""
+    if not _GL_PROBLEM:
+        try:
+            from npr_comp.render.renderer import default_renderer
+
+            default_renderer().ctx
+            _GL_PROBLEM.append(None)
+        except Exception as e:  # GLError, or anything pyrender raises without EGL
+            _GL_PROBLEM.append(" ".join(str(e).split())[:300])
+    return _GL_PROBLEM[0]
+
+
+@pytest.fixture(autouse=True)
+def _needs_gl(request):
+    """Renderer tests skip, saying why, on a machine without EGL/Mesa (scene parsing still runs)."""
+    if request.path.name == "test_scene.py":
+        return
+    problem = _gl_problem()
+    if problem:
+        pytest.skip(f"no OpenGL context on this machine: {problem}")

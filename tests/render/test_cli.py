@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -93,3 +94,12 @@ def test_bad_scene_names_the_key(h, scene_file, tmp_path, capsys):
     assert "invalid scene" in err and "objects[0].primitive.radius" in err
     assert main(["render", str(tmp_path / "missing.json"), "-o", str(tmp_path / "x.exr")]) == 1
     assert "no such scene file" in capsys.readouterr().err
+
+
+def test_render_refuses_non_exr_output(tmp_path, capsys):
+    from npr_comp.cli import main as cli_main
+
+    scene = Path(__file__).resolve().parents[2] / "example_aovs" / "scene.json"
+    assert cli_main(["render", str(scene), "-o", str(tmp_path / "a.####.png"), "--frames", "1", "-q"]) == 1
+    err = capsys.readouterr().err
+    assert "written as OpenEXR" in err and not list(tmp_path.iterdir())

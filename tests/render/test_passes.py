@@ -10,7 +10,6 @@ import pytest
 from npr_comp.errors import ParamError
 from npr_comp.io.aovs import read_aovs
 from npr_comp.io.exr import probe_exr
-from npr_comp.render import gl as rgl
 from npr_comp.render import renderer as rr
 from npr_comp.render.passes import PASSES, pass_channels, passes_for_needs, resolve_passes
 from npr_comp.render.renderer import render_frame, write_frame
@@ -23,6 +22,8 @@ LIGHTS = [{"name": "key", "type": "directional", "direction": [-1, -1, -1]},
 def counts(monkeypatch):
     """Count readbacks, draws and beauty renders."""
     c = {"read": 0, "draw": 0, "beauty": 0, "fullscreen": 0}
+    from npr_comp.render import gl as rgl  # imports PyOpenGL: only once GL is known to work
+
     real_read, real_draw, real_beauty, real_fs = rgl.Target.read, rgl.MeshBuffers.draw, rr.Renderer._beauty, rgl.Context.fullscreen
 
     def read(self, *a, **k):
