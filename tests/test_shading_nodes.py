@@ -297,3 +297,175 @@ def test_toon_graph_is_the_main_job():
     assert g.nodes["read"].params["file"] == "../example_aovs/shot.####.exr"
     assert g.nodes["write"].params["file"] == "../out/toon.####.png"
     assert math.isclose(len(g.nodes["cel"].params["thresholds"]) + 1, 3)
+
+
+# -- world-space normals (Blender-style AOVs: world normals, often no camera matrices) -------------
+def _rotation(ax: float, az: float) -> np.ndarray:
+    cx, sx, cz, sz = math.cos(ax), math.sin(ax), math.cos(az), math.sin(az)
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    return rx @ rz
+
+
+R_W2C = _rotation(1.1, -0.7)  # world -> camera rotation of the test's made-up world
+L_CAM = np.asarray(LIGHT) / np.linalg.norm(LIGHT)
+L_WORLD = R_W2C.T @ L_CAM
+
+
+def world_image(shot: Image, *, camera: bool, header: str = "camera") -> Image:
+    """``shot`` with its normals in a rotated world space; with a consistent camera or with none."""
+    from npr_comp.image import Camera
+
+    n = shot.stack(["N.X", "N.Y", "N.Z"]).astype(np.float64) @ R_W2C  # n_w = R^T n_c
+    planes = {c: n[..., k].astype(np.float32) for k, c in enumerate(["N.X", "N.Y", "N.Z"])}
+    cam = None
+    if camera:
+        old = shot.meta.camera
+        m = np.eye(4)
+        m[:3, :3] = R_W2C
+        proj = np.asarray(old.world_to_ndc) @ np.linalg.inv(np.asarray(old.world_to_camera))
+        cam = Camera(world_to_camera=m, world_to_ndc=proj @ m, near=old.near, far=old.far, yfov=old.yfov)
+    key = "direction_camera" if header == "camera" else "direction_world"
+    lv = L_CAM if header == "camera" else L_WORLD
+    lights = json.dumps([{"name": "sun", "type": "directional", key: lv.tolist()}])
+    return shot.with_channels(planes).with_meta(normal_space="world", camera=cam,
+                                                attributes={**shot.meta.attributes, "npr:lights": lights})
+
+
+NL_NODES = ["CelShade", "Decaudin", "Spawn", "Hellboy", "SinCity"]  # N·L only: taken in the normals' space
+
+
+@pytest.mark.parametrize("op", NL_NODES)
+def test_world_normals_and_a_world_light_need_no_camera(shot, op):
+    extra = {} if op in ("Decaudin", "Hellboy") else {"filter": "nearest"}
+    base = rgb(run(op, shot, light_direction=list(L_CAM), **extra))
+    world = world_image(shot, camera=False)
+    assert world.meta.camera is None
+    got = rgb(run(op, world, light_direction=list(L_WORLD), light_space="world", **extra))
+    surf = np.isfinite(shot["Z"])
+    assert np.mean(np.abs(got - base)[surf] > 1e-3) < 0.002  # the same look (float noise at band edges only)
+    # a world-space light from the header (direction_world) works the same
+    hdr = rgb(run(op, world_image(shot, camera=False, header="world"), **extra))
+    assert np.array_equal(hdr, got)
+    # a camera-space light on world normals: converted with worldToCamera when the file has it ...
+    cam = rgb(run(op, world_image(shot, camera=True), light_direction=list(L_CAM), **extra))
+    assert np.mean(np.abs(cam - base)[surf] > 1e-3) < 0.002
+    # ... and without it, an error that says exactly what to do (not "set the Read's normal_space")
+    with pytest.raises(ChannelError, match=r"give light_direction with light_space=world") as e:
+        run(op, world, light_direction=list(L_CAM), **extra)
+    assert "normal_space" not in str(e.value) and "worldToCamera" in str(e.value)
+    with pytest.raises(ChannelError, match=r"header light 'sun' \(direction_camera\).*light_space=world"):
+        run(op, world_image(shot, camera=False), **extra)  # the header's light is camera space
+
+
+def test_world_normals_without_any_light_name_the_default_light(shot, caplog):
+    world = world_image(shot, camera=False).with_meta(attributes={})
+    with pytest.raises(ChannelError, match=r"the default light .*camera space.*light_space=world"):
+        run("CelShade", world)
+    assert "using" not in caplog.text  # no fallback warning for a light that was not used
+
+
+@pytest.mark.parametrize("op, what", [("SpecularRamp", "R·V"), ("Liquid", "n·v")])
+def test_view_vector_nodes_need_the_camera_for_world_normals(shot, op, what):
+    params = {"light_direction": list(L_WORLD), "light_space": "world"} if op == "SpecularRamp" else {}
+    with pytest.raises(ChannelError, match=f"{what}.*world space.*no worldToCamera") as e:
+        run(op, world_image(shot, camera=False), **params)
+    assert "normal_space" not in str(e.value)
+    base = run(op, shot, **({"light_direction": list(L_CAM)} if op == "SpecularRamp" else {}))
+    got = run(op, world_image(shot, camera=True), **params)  # normals rotated into camera space
+    surf = np.isfinite(shot["Z"])
+    assert np.mean(np.abs(rgb(got) - rgb(base))[surf] > 1e-3) < 0.002
+
+
+def test_normals_are_only_fetched_where_used(shot):
+    world = world_image(shot, camera=False).with_meta(attributes={})  # unusable for any N·L: no light, no camera
+    a = run("SinCity", world, mode="silhouette", stylistic_shadows=False, foreground_ids=[1, 2])
+    assert np.array_equal(rgb(a), rgb(run("SinCity", shot, mode="silhouette", stylistic_shadows=False)))
+    b = run("SinCity", world, mode="inverse_silhouette", foreground_ids=[1, 2])  # stylistic shadows: a matte only
+    assert np.array_equal(rgb(b), rgb(run("SinCity", shot, mode="inverse_silhouette")))
+    c = run("Decaudin", world, backface=False)
+    assert np.array_equal(rgb(c), rgb(run("Decaudin", shot, backface=False)))
+    with pytest.raises(ChannelError, match="light_space=world"):
+        run("Decaudin", world)  # backface shadowing does need N·L
+
+
+@pytest.mark.parametrize("op", ["CelShade", "Decaudin", "SpecularRamp", "Spawn", "Hellboy", "SinCity"])
+def test_nan_in_the_shadow_matte_counts_as_occluded(shot, op):
+    m = shot["shadow.sun"].copy()
+    hole = np.zeros(shot.shape, bool)
+    hole[10:30, 20:60] = True
+    nan = shot.with_channels({"shadow.sun": np.where(hole, np.float32(np.nan), m).astype(np.float32)})
+    zero = shot.with_channels({"shadow.sun": np.where(hole, np.float32(0.0), m).astype(np.float32)})
+    lit = shot.with_channels({"shadow.sun": np.where(hole, np.float32(1.0), m).astype(np.float32)})
+    a, b = rgb(run(op, nan)), rgb(run(op, zero))
+    assert np.isfinite(a).all() and np.array_equal(a, b)
+    assert not np.array_equal(a, rgb(run(op, lit)))  # NaN is not lit
+
+
+def test_shadow_plane_policy():
+    from npr_comp.image import ImageMeta
+    from npr_comp.nodes.shading import shadow_plane
+
+    img = Image({"s": np.array([[np.nan, -np.inf, np.inf, 0.25, 2.0, -1.0]], np.float32)},
+                ImageMeta(roles={"shadow": ("s",)}))
+    assert shadow_plane(img).tolist() == [[0.0, 0.0, 1.0, 0.25, 1.0, 0.0]]
+
+
+def test_smoke_defaults_to_eq28_as_printed(shot):
+    nt = get("Smoke")
+    assert nt.resolve_params({})["ambient_mode"] == "add"
+    add = run("Smoke", shot, count=12, seed=3)
+    assert np.array_equal(rgb(add), rgb(run("Smoke", shot, count=12, seed=3, ambient_mode="add")))
+    mod = run("Smoke", shot, count=12, seed=3, ambient_mode="modulate")
+    cov = add["smoke"] > 0.99
+    assert rgb(add)[cov].min() > rgb(mod)[cov].min()  # the rings show K_a instead of staying black
+
+
+# -- the shipped graphs on the Blender fixture (world normals, no camera matrices) -----------------
+BLENDER = ROOT / "tests" / "data" / "blender" / "shot.####.exr"
+SUN_WORLD = [-0.709, -0.497, 0.5]  # the fixture's sun (rotation X 60°, Z -55°), towards the light
+
+
+@pytest.mark.parametrize("name, node", [("toon", "cel"), ("hellboy", "hellboy"), ("spawn", "spawn"),
+                                        ("sin_city", "sincity")])
+def test_graphs_run_on_blender_with_a_world_light(tmp_path, capsys, name, node):
+    from npr_comp.cli import main
+
+    out = tmp_path / f"{name}.####.png"
+    common = ["run", str(ROOT / "graphs" / f"{name}.json"), "--input", str(BLENDER), "--frames", "1",
+              "--output", str(out)]
+    rc = main([*common, "--set", f"{node}.light_space=world", "--set", f"{node}.light_direction={SUN_WORLD}"])
+    assert rc == 0, capsys.readouterr().err
+    img = read_image(str(tmp_path / f"{name}.0001.png"))
+    assert img.shape[:2] == (90, 160) and np.isfinite(img).all() and img.std() > 0.05
+    if name == "sin_city":
+        return  # silhouette-like modes need no light; shaded ones are covered above
+    # without a world-space light: an accurate error, no advice to relabel the normals
+    rc = main(common)
+    err = capsys.readouterr().err
+    assert rc == 1 and "light_space=world" in err and "normal_space" not in err, err
+
+
+def test_blender_cel_shading_is_world_space_lambert(tmp_path):
+    """The fixture's ground is flat (world normal +z): with the sun 30° up, N·L = 0.5 in every frame
+    although the camera turns, so the unshadowed ground is one band in all four frames."""
+    frames = [read_aovs(str(BLENDER).replace("####", f"{f:04d}")) for f in (1, 4)]
+    bands = []
+    for img in frames:
+        out = run("CelShade", img, light_direction=SUN_WORLD, light_space="world", filter="nearest",
+                  thresholds=[0.45, 0.55], material="color", material_color=[1, 1, 1], shadows=False)
+        n = img.stack(list(img.role("normal")))
+        ground = (img[img.role("id")[0]] == 1) & (np.abs(n[..., 2] - 1) < 1e-3)
+        assert ground.sum() > 500
+        bands.append(np.unique(np.round(rgb(out)[ground][:, 0], 4)).tolist())
+    assert bands[0] == bands[1] and bands[0] == pytest.approx([0.1 + 0.2 + 0.5 * 0.7])  # eq 4's middle band
+
+
+def test_blender_nodes_that_do_not_use_normals_run_without_a_light():
+    img = read_aovs(str(BLENDER).replace("####", "0001"))
+    assert img.meta.normal_space == "world" and img.meta.camera is None
+    sil = run("SinCity", img, mode="silhouette", stylistic_shadows=False)
+    ids = img[img.role("id")[0]]
+    assert (rgb(sil)[ids > 0] == 0).all() and (rgb(sil)[ids == 0] == 1).all()
+    flat = run("Decaudin", img, backface=False)
+    assert np.isfinite(rgb(flat)).all() and rgb(flat).std() > 0.05

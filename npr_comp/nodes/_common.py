@@ -107,7 +107,7 @@ def get_normals(img: Image, *, space: str = "camera") -> np.ndarray:
         if img.meta.camera is None or img.meta.camera.world_to_camera is None:
             raise ChannelError(
                 "the normals are in world space and the file has no worldToCamera matrix to bring them "
-                "into camera space (set the Read's normal_space, or use a file with camera metadata)"
+                "into camera space; use AOVs with camera metadata (worldToCamera), or camera-space normals"
             )
         return world_to_camera_normals(n, img.meta.camera)
     return n

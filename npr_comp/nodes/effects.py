@@ -19,7 +19,7 @@ from ..ops.depth import canonical_depth
 from ..ops.edges import depth_edges, draw_lines, line_coverage
 from ..registry import Context, Input, Param, node
 from ._common import foreground_ids, get_depth, get_ids, get_rgba, with_matte, with_rgba
-from .shading import finish, light_params, load_ramp, normal_planes, resolve_light, surface_mask
+from .shading import finish, light_params, load_ramp, raw_normal_planes, resolve_light, surface_mask, view_space_normals
 
 
 # ---------------------------------------------------------------------------
@@ -58,8 +58,8 @@ def liquid(ctx: Context, image: Image, *, ids: list[float], body_color: list[flo
            thin_color: list[float], silhouette_threshold: float, thin_threshold: float, thin_units: str,
            priority: str, outline_width: float, depth_threshold: float, outline_color: list[float]) -> Image:
     """Cartoon liquid (Eden et al. 2007): body, near-silhouette (n·v < t, eq 25) and thin-region colours, bold depth outlines (§4.3.1)."""
-    planes = normal_planes(image)
-    surf = surface_mask(image, planes)
+    surf = surface_mask(image, raw_normal_planes(image))
+    planes = view_space_normals(image, f"{ctx.node or 'Liquid'} (Liquid's n·v, eq 25)")  # camera space, as v
     chosen = foreground_ids(image, [int(x) for x in ids])
     if chosen is not None and image.has_role("id"):
         mask = surf & np.isin(get_ids(image).round().astype(np.int64), chosen)
@@ -204,8 +204,9 @@ def _textures(ctx: Context, normal_texture: str, color_texture: str, size: int, 
         Param.color("ambient_top", [0.25, 0.27, 0.35], doc="K_a gradient colour at the top."),
         Param.color("ambient_bottom", [0.05, 0.05, 0.08], doc="K_a gradient colour at the bottom."),
         Param.choice("gradient", "cloud", ["cloud", "frame"], doc="Span of the K_a gradient: the cloud's rows or the frame."),
-        Param.choice("ambient_mode", "modulate", list(ops.AMBIENT_MODES),
-                     doc="modulate: C·(K_a + K_L q) keeps outlines black; add: eq 28 as printed, K_a + C·K_L·q."),
+        Param.choice("ambient_mode", "add", list(ops.AMBIENT_MODES),
+                     doc="add: eq 28 as printed, K_a + C·K_L·q (the outline rings, C = 0, show K_a); modulate: "
+                     "C·(K_a + K_L q), a deviation from eq 28 that keeps the outline rings black."),
         Param.float("depth_scale", 1.0, min=0.0, max=100.0, doc="Nailboard depth offset scale (d · 2 · radius · scale)."),
         Param.int("supersample", 2, min=1, max=8, doc="Rasterise at this factor and filter down (anti-aliasing)."),
         Param.int("width", 480, min=1, max=65536, unit="px", doc="Width without an input image."),

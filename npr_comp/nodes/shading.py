@@ -32,26 +32,153 @@ MATERIALS = ("auto", "albedo", "beauty", "color", "none")
 # ---------------------------------------------------------------------------
 # shared knobs and helpers
 # ---------------------------------------------------------------------------
-def light_params() -> list[Param]:
-    """The light knobs every shading node has."""
+#: ``light_space`` doc of the nodes that take N·L in the normals' own space (:func:`shading_light`).
+NORMALS_SPACE_DOC = ("Space of light_direction. N·L is taken in the normals' space; a light in the other space is "
+                     "converted with the file's worldToCamera (world-space normals without camera metadata, e.g. "
+                     "Blender's: give light_direction with light_space=world).")
+
+
+def light_params(space_doc: str | None = None) -> list[Param]:
+    """The light knobs every shading node has (``space_doc``: the ``light_space`` doc, default camera-space shading)."""
     return [
         Param.floats("light_direction", [], doc="Direction towards the light, 3 numbers; empty: the header's "
                      "npr:lights (else a default upper-left key light, with a warning)."),
         Param.choice("light_space", "camera", ["camera", "world"],
-                     doc="Space of light_direction (world needs the file's worldToCamera)."),
+                     doc=space_doc or "Space of light_direction (world needs the file's worldToCamera)."),
         Param.str("light", "", doc="Header light to use, and its shadow.<light> matte; empty: the first."),
     ]
 
 
+def normal_space_of(img: Image) -> str:
+    """``"world"`` when the image's normals are world space, else ``"camera"`` (camera or unknown: used as given)."""
+    return "world" if img.meta.normal_space == "world" else "camera"
+
+
+def world_to_camera_3x3(img: Image) -> np.ndarray | None:
+    """The 3x3 linear part of the image's worldToCamera (float64); None without camera matrices."""
+    cam = img.meta.camera
+    if cam is None or cam.world_to_camera is None:
+        return None
+    return np.asarray(cam.world_to_camera, np.float64)[:3, :3]
+
+
+def _unit_param(direction: Sequence[float]) -> np.ndarray:
+    v = np.asarray(direction, np.float64)
+    if v.shape != (3,) or not np.all(np.isfinite(v)) or not np.linalg.norm(v) > 0:
+        raise ParamError(f"light direction must be 3 finite numbers, not all zero; got {list(direction)}")
+    return v / np.linalg.norm(v)
+
+
+def _header_light(img: Image, light: str, prefer: str) -> tuple[np.ndarray, str, str] | None:
+    """The header light's direction ``(vector, space, description)``: ``direction_<prefer>`` when the
+    light has it, else the other; None when the header has no usable light."""
+    lights = lights_of(img)
+    if light:
+        named = [l for l in lights if l.get("name") == light]
+        if not named:
+            raise ChannelError(f"no light '{light}' in the header; lights: "
+                               f"{', '.join(str(l.get('name')) for l in lights) or '(none)'}")
+        lights = named
+    order = [prefer, "world" if prefer == "camera" else "camera"]
+    for l in lights:
+        for sp in order:
+            d = l.get(f"direction_{sp}")
+            if d is not None and len(d) == 3:
+                v = np.asarray(d, np.float64)
+                n = np.linalg.norm(v)
+                if np.all(np.isfinite(v)) and n > 0:
+                    return v / n, sp, f"the header light '{l.get('name', '')}' (direction_{sp})"
+    return None
+
+
+def light_in(ctx: Context, img: Image, direction: Sequence[float], space: str, light: str,
+             target: str = "camera") -> np.ndarray:
+    """Unit direction towards the light in ``target`` space (``camera`` or ``world``).
+
+    Source: the ``light_direction`` knob (given in ``space``), else the header's ``npr:lights``
+    (``direction_camera`` / ``direction_world``, whichever matches ``target``), else
+    :data:`DEFAULT_LIGHT` (camera space, warned). A direction in the other space is converted
+    with the image's worldToCamera (directions map by its 3x3 part, normals by the inverse
+    transpose, so N·L is the same in both spaces).
+
+    Raises
+    ------
+    ChannelError
+        The light and ``target`` differ in space and the file has no worldToCamera; the message
+        says which knobs to set.
+    """
+    if space not in ("camera", "world"):
+        raise ParamError(f"light space must be camera or world, got '{space}'")
+    default = False
+    if direction:
+        v, have, what = _unit_param(direction), space, f"light_direction (light_space={space})"
+    else:
+        in_header = bool(light or lights_of(img))
+        found = _header_light(img, light, target) if in_header else None
+        if found is None and in_header:
+            light_direction(img, None, light=light)  # raises: the header's lights have no direction
+        if found is not None:
+            v, have, what = found
+        else:
+            v = np.asarray(DEFAULT_LIGHT, np.float64) / np.linalg.norm(DEFAULT_LIGHT)
+            have, default = "camera", True
+            what = "the default light (no light_direction knob and no npr:lights in the header)"
+    if have != target:
+        m = world_to_camera_3x3(img)
+        node = ctx.node or "node"
+        if m is None:
+            if target == "world":
+                raise ChannelError(
+                    f"the normals are in world space but {what} is in camera space, and the file has no "
+                    f"worldToCamera matrix to relate the two: give light_direction with light_space=world "
+                    f"(e.g. --set {node}.light_space=world --set {node}.light_direction=[x,y,z], towards the "
+                    f"light in world space)")
+            raise ChannelError(
+                f"{what} is in world space but this node shades in camera space, and the file has no "
+                f"worldToCamera matrix to convert it: give light_direction with light_space=camera")
+        try:
+            v = m @ v if target == "camera" else np.linalg.solve(m, v)
+        except np.linalg.LinAlgError as e:
+            raise ChannelError(f"the file's worldToCamera matrix is singular: cannot convert {what}") from e
+        if not np.all(np.isfinite(v)) or not np.linalg.norm(v) > 0:
+            raise ChannelError(f"the file's worldToCamera matrix maps {what} to {v.tolist()}")
+        v = v / np.linalg.norm(v)
+    if default:
+        ctx.warn_once("light", f"no light_direction knob and no npr:lights in the header; using "
+                      f"{list(DEFAULT_LIGHT)} (camera space)")
+    return v.astype(np.float32)
+
+
 def resolve_light(ctx: Context, img: Image, direction: Sequence[float], space: str, light: str) -> np.ndarray:
     """Unit camera-space direction towards the light: knob, else header, else :data:`DEFAULT_LIGHT` (warned)."""
-    if direction:
-        return light_direction(img, direction, space=space)
-    if light or lights_of(img):
-        return light_direction(img, None, light=light)
-    ctx.warn_once("light", f"no light_direction knob and no npr:lights in the header; using {list(DEFAULT_LIGHT)} (camera space)")
-    v = np.asarray(DEFAULT_LIGHT, np.float64)
-    return (v / np.linalg.norm(v)).astype(np.float32)
+    return light_in(ctx, img, direction, space, light, "camera")
+
+
+def shading_light(ctx: Context, img: Image, direction: Sequence[float], space: str,
+                  light: str) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+    """Normals (three planes, as stored) and the unit light direction in the same space, for N·L.
+
+    N·L is taken in the normals' own space: world-space normals (Blender) with a world-space light
+    (``light_space=world`` or a header ``direction_world``) need no camera at all; a light in the
+    other space is converted with worldToCamera (:func:`light_in`), never the normals.
+    """
+    planes = raw_normal_planes(img)
+    return planes, light_in(ctx, img, direction, space, light, normal_space_of(img))
+
+
+def view_space_normals(img: Image, what: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Camera-space normal planes for nodes that also need view vectors (camera space).
+
+    World-space normals are rotated with the file's worldToCamera; without it, a ChannelError
+    naming ``what`` and the missing matrix.
+    """
+    if normal_space_of(img) == "world" and world_to_camera_3x3(img) is None:
+        img.role_stack("normal", 3)  # a missing role is named first
+        raise ChannelError(
+            f"{what} needs view vectors in the normals' space: the normals are in world space and the file "
+            f"has no worldToCamera matrix (camera metadata) to relate them to the camera; use AOVs with "
+            f"camera metadata, or with camera-space normals")
+    return normal_planes(img)
 
 
 def shadow_channel(img: Image, light: str = "") -> str | None:
@@ -87,10 +214,26 @@ def shadow_channel(img: Image, light: str = "") -> str | None:
 
 
 def shadow_plane(img: Image, light: str = "") -> np.ndarray | None:
-    """The visibility matte (1 lit, 0 shadowed, clipped to [0, 1]; NaN lit) for a light, read through the
-    ``shadow`` role; None if absent."""
+    """The visibility matte for a light, read through the ``shadow`` role: 1 lit, 0 occluded,
+    clipped to [0, 1], **NaN occluded (0)** (the stylized-shadow convention); None if absent."""
     ch = shadow_channel(img, light)
-    return None if ch is None else np.fmax(np.fmin(img[ch], np.float32(1.0)), np.float32(0.0))
+    return None if ch is None else visibility(img[ch])
+
+
+def visibility(matte: np.ndarray) -> np.ndarray:
+    """A shadow matte as visibility in [0, 1]: clipped, NaN -> 0 (occluded), +inf -> 1, -inf -> 0."""
+    return np.fmin(np.fmax(np.asarray(matte, np.float32), np.float32(0.0)), np.float32(1.0))
+
+
+def raw_normal_planes(img: Image) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The normals as stored (camera or world space), three ``(H, W)`` planes, no copy.
+
+    Enough wherever the space does not matter (``|N|`` for the surface mask, angles between normals).
+    """
+    names = img.role("normal")
+    if len(names) < 3:
+        img.role_stack("normal", 3)  # raises with the channel list
+    return img[names[0]], img[names[1]], img[names[2]]
 
 
 def normal_planes(img: Image) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -98,10 +241,7 @@ def normal_planes(img: Image) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if img.meta.normal_space == "world":
         n = get_normals(img)
         return n[..., 0], n[..., 1], n[..., 2]
-    names = img.role("normal")
-    if len(names) < 3:
-        img.role_stack("normal", 3)  # raises with the channel list
-    return img[names[0]], img[names[1]], img[names[2]]
+    return raw_normal_planes(img)
 
 
 def surface_mask(img: Image, planes: tuple[np.ndarray, ...] | None = None) -> np.ndarray:
@@ -251,7 +391,7 @@ def _cel_needs(p: Mapping[str, Any]) -> list[str]:
     inputs=[Input("image", needs=_cel_needs, optional_needs=("normal", "beauty", "albedo", "depth", "shadow"),
                   doc="AOVs: normals (and albedo, depth, shadow mattes), or a beauty for luminance bands.")],
     params=[
-        *light_params(),
+        *light_params(NORMALS_SPACE_DOC),
         Param.choice("source", "auto", ["auto", "normal", "luminance"],
                      doc="normal: max(L·N, 0) indexes the ramp (Lake); luminance: quantize the beauty's luminance "
                      "keeping hue (no normals needed); auto: normal when the image has normals."),
@@ -284,9 +424,8 @@ def cel_shade(ctx: Context, image: Image, *, light_direction: list[float], light
     if source == "luminance":
         return _luminance_bands(ctx, image, ramp, ramp_file, filter, texels, aa_width, thresholds, levels,
                                 luminance_layer)
-    planes = normal_planes(image)
+    planes, lv = shading_light(ctx, image, light_direction, light_space, light)  # N·L in the normals' space
     surf = surface_mask(image, planes)
-    lv = resolve_light(ctx, image, light_direction, light_space, light)
     default = ops.lake_ramp(thresholds, levels=levels or None, ambient_global=ambient_global, ambient=ambient,
                             diffuse=diffuse)
     r = load_ramp(ctx, ramp, ramp_file, default)
@@ -388,7 +527,7 @@ def _decaudin_needs(p: Mapping[str, Any]) -> list[str]:
         Param.str("lights", "", doc="Comma-separated header lights to use; empty: all the header's lights (or one "
                   "light from light_direction)."),
         Param.floats("light_direction", [], doc="A single light's direction when the header has no npr:lights."),
-        Param.choice("light_space", "camera", ["camera", "world"], doc="Space of light_direction."),
+        Param.choice("light_space", "camera", ["camera", "world"], doc=NORMALS_SPACE_DOC),
         Param.bool("backface", True, doc="Backface shadowing: unlit where L·N < 0."),
         Param.bool("shadows", True, doc="Projected shadows from the shadow.<light> mattes."),
     ],
@@ -400,15 +539,20 @@ def decaudin(ctx: Context, image: Image, *, color_source: str, id_colors: Any, c
              backface: bool, shadows: bool) -> Image:
     """Decaudin's flat cels: one colour per object, darkened by shadow mattes and backface shadowing, lights merged (§3.2, Fig. 17)."""
     flat = flat_colors(image, color_source, id_colors, color)
-    planes = normal_planes(image) if (backface or image.has_role("normal")) and image.has_role("normal") else None
-    if backface and planes is None:
-        normal_planes(image)  # raises naming the normal role
+    # normals only for backface shadowing (N·L in the normals' own space) and, as stored, for the surface mask
+    planes = raw_normal_planes(image) if backface or image.has_role("normal") else None
+    target = normal_space_of(image)
     surf = surface_mask(image, planes)
     header = lights_of(image)
     wanted = [s.strip() for s in lights.split(",") if s.strip()]
-    entries: list[tuple[str, np.ndarray, float]] = []
+    entries: list[tuple[str, np.ndarray | None, float]] = []
+
+    def direction(knob: Sequence[float], name: str) -> np.ndarray | None:
+        # the light is only needed for the backface test; shadow mattes alone need no direction
+        return light_in(ctx, image, knob, light_space, name, target) if backface else None
+
     if light_direction or not header:
-        lv = resolve_light(ctx, image, light_direction, light_space, wanted[0] if wanted else "")
+        lv = direction(light_direction, wanted[0] if wanted else "")
         entries.append((wanted[0] if wanted else "", lv, 1.0))
     else:
         names = wanted or [str(l.get("name", "")) for l in header]
@@ -416,29 +560,26 @@ def decaudin(ctx: Context, image: Image, *, color_source: str, id_colors: Any, c
             l = next((x for x in header if str(x.get("name", "")) == nm), None)
             if l is None:
                 raise ChannelError(f"no light '{nm}' in the header; lights: {', '.join(str(x.get('name')) for x in header)}")
-            entries.append((nm, light_direction_of(image, nm), float(l.get("intensity", 1.0) or 1.0)))
+            entries.append((nm, direction([], nm), float(l.get("intensity", 1.0) or 1.0)))
     vis = []
     for nm, lv, _ in entries:
         v = np.ones(image.shape, np.float32)
         if backface:
-            v *= ops.n_dot(planes, lv) > 0
+            with np.errstate(invalid="ignore", over="ignore"):  # NaN/inf normals: unlit
+                v *= ops.n_dot(planes, lv) > 0
         if shadows:
             try:
                 ch = shadow_channel(image, nm) if nm else shadow_channel(image)
             except ChannelError:  # this light casts no matte
                 ch = None
             if ch is not None:
-                v *= np.clip(np.nan_to_num(image[ch], nan=1.0), 0, 1)
+                v *= visibility(image[ch])  # NaN in the matte: occluded
             elif nm:
                 ctx.warn_once(f"shadow:{nm}", f"no shadow matte for light '{nm}': only backface shadowing")
         vis.append(v)
     rgb = ops.decaudin(flat, np.stack(vis), shadow_tint=shadow_tint[:3], merge=merge,
                        weights=[e[2] for e in entries])
     return finish(image, rgb, surf)
-
-
-def light_direction_of(img: Image, name: str) -> np.ndarray:
-    return light_direction(img, None, light=name)
 
 
 # ---------------------------------------------------------------------------
@@ -501,7 +642,7 @@ def specular_ramp(ctx: Context, image: Image, *, light_direction: list[float], l
                   highlight: list[float], material: str, material_color: list[float], multiply_material: bool,
                   filter: str, aa_width: float, view: str, hole_color: list[float], shadows: bool) -> Image:
     """Winnemöller's comic specular: a 2D ramp indexed by max(N·L, 0) and max(R·V, 0)^shininess (§3.2, eq 5-6, 12-13)."""
-    planes = normal_planes(image)
+    planes = view_space_normals(image, f"{ctx.node or 'SpecularRamp'} (SpecularRamp's R·V)")  # camera space
     surf = surface_mask(image, planes)
     lv = resolve_light(ctx, image, light_direction, light_space, light)
     if view == "per_pixel":

@@ -18,15 +18,18 @@ from ..ops.ramps import RAMP_FILTERS, band_ramp, filtered_ramp, sample_ramp
 from ..registry import Context, Input, Param, node
 from ._common import foreground_ids as fg_ids_of, get_ids, get_rgba, with_rgba
 from .shading import (
+    NORMALS_SPACE_DOC,
     finish,
     light_params,
     load_ramp,
     material_params,
     material_rgb,
-    normal_planes,
-    resolve_light,
+    normal_space_of,
+    raw_normal_planes,
+    shading_light,
     shadow_plane,
     surface_mask,
+    world_to_camera_3x3,
 )
 
 
@@ -49,6 +52,24 @@ def _rotate_about_view(v: np.ndarray, degrees: float) -> np.ndarray:
     return (out / np.linalg.norm(out)).astype(np.float32)
 
 
+def _rotate_light(image: Image, lv: np.ndarray, degrees: float) -> np.ndarray:
+    """:func:`_rotate_about_view` for a light in the normals' space.
+
+    Camera-space normals: about the view axis. World-space normals: about the camera's view axis
+    when the file has worldToCamera (converted there and back), else about the world z axis.
+    """
+    if normal_space_of(image) == "camera":
+        return _rotate_about_view(lv, degrees)
+    m = world_to_camera_3x3(image)
+    if m is None:
+        return _rotate_about_view(lv, degrees)  # world z axis: no camera to say where the view axis is
+    try:
+        back = np.linalg.solve(m, _rotate_about_view((m @ lv).astype(np.float32), degrees).astype(np.float64))
+    except np.linalg.LinAlgError:
+        return _rotate_about_view(lv, degrees)
+    return (back / np.linalg.norm(back)).astype(np.float32)
+
+
 # ---------------------------------------------------------------------------
 # Spawn
 # ---------------------------------------------------------------------------
@@ -57,7 +78,7 @@ def _rotate_about_view(v: np.ndarray, degrees: float) -> np.ndarray:
     inputs=[Input("image", needs=("normal",), optional_needs=("albedo", "beauty", "depth", "shadow"),
                   doc="AOVs: normals (and albedo, depth, shadow mattes).")],
     params=[
-        *light_params(),
+        *light_params(NORMALS_SPACE_DOC),
         Param.floats("levels", [0.22, 0.5, 0.78, 1.0], min=0.0, max=10.0,
                      doc="Band levels, darkest first, spread uniformly over L·N (Spindler et al.)."),
         Param.float("gradient", 0.4, min=0.0, max=0.95, doc="Fraction of each band that is a gradient to the next (soft cel)."),
@@ -88,16 +109,15 @@ def spawn(ctx: Context, image: Image, *, light_direction: list[float], light_spa
     """McFarlane's Spawn style (Spindler et al.): soft cel shading with pseudo edges, optional ramp cross-hatching (§4.2.1, Fig. 46-47)."""
     if not levels:
         raise ParamError(f"{ctx.node}.levels: give at least one band level")
-    planes = normal_planes(image)
+    planes, lv = shading_light(ctx, image, light_direction, light_space, light)  # N·L in the normals' space
     surf = surface_mask(image, planes)
-    lv = resolve_light(ctx, image, light_direction, light_space, light)
     soft = ops.soft_cel_ramp(levels, gradient=gradient, pseudo_edges=pseudo_edges, edge_width=edge_width,
                              edge_color=edge_color[:3])
     r = filtered_ramp(load_ramp(ctx, ramp, ramp_file, soft), filter, 0)
     aa = aa_width if filter == "aa" else 0.0
     u = sh.n_dot(planes, lv)
     if shadows:
-        s = shadow_plane(image, light)
+        s = shadow_plane(image, light)  # NaN: occluded
         if s is not None:
             u *= s
     rgb = np.array(sample_ramp(r, u, aa_width=aa, valid=surf, channels=3))
@@ -109,7 +129,7 @@ def spawn(ctx: Context, image: Image, *, light_direction: list[float], light_spa
         h1 = np.array(sample_ramp(hr, u, aa_width=aa, valid=surf, channels=3)[..., 0])
         if hatching == "cross":
             # second family: evenly spaced iso-lines of (N·L2 + 1) / 2 for a light rotated about the view axis
-            u2 = sh.n_dot(planes, _rotate_about_view(lv, hatch_angle))
+            u2 = sh.n_dot(planes, _rotate_light(image, lv, hatch_angle))
             u2 += np.float32(1.0)
             u2 *= np.float32(0.5)
             n2 = max(2, hatch_lines)
@@ -133,7 +153,7 @@ def spawn(ctx: Context, image: Image, *, light_direction: list[float], light_spa
     inputs=[Input("image", needs=("normal",), optional_needs=("depth", "shadow"),
                   doc="AOVs: normals (and depth, shadow mattes).")],
     params=[
-        *light_params(),
+        *light_params(NORMALS_SPACE_DOC),
         Param.float("threshold", 0.25, min=0.0, max=1.0, doc="a: black below this intensity L·N (eq 23)."),
         Param.color("white", [1.0, 1.0, 1.0], doc="The 'White' of eq 23."),
         Param.color("black", [0.0, 0.0, 0.0], doc="Colour below the threshold."),
@@ -154,12 +174,11 @@ def hellboy(ctx: Context, image: Image, *, light_direction: list[float], light_s
             boundary_width: float, boundary_jitter: float, jitter_scale: float, boundary_color: list[float],
             seed: int, shadows: bool) -> Image:
     """Mignola's Hellboy look (Brown 2007): black below a, else ((i·0.5)² + 0.75)·white, with ragged shadow-boundary lines (§4.2.1, eq 23-24)."""
-    planes = normal_planes(image)
+    planes, lv = shading_light(ctx, image, light_direction, light_space, light)  # N·L in the normals' space
     surf = surface_mask(image, planes)
-    lv = resolve_light(ctx, image, light_direction, light_space, light)
     i = sh.n_dot(planes, lv)  # eq 24
     if shadows:
-        s = shadow_plane(image, light)
+        s = shadow_plane(image, light)  # NaN: occluded
         if s is not None:
             i = np.where(s >= 0.5, i, np.minimum(i, np.float32(-1.0))).astype(np.float32)
     i = np.nan_to_num(i, nan=-1.0)
@@ -194,7 +213,7 @@ def _sin_needs(p: Mapping[str, Any]) -> list[str]:
                      doc="silhouette (white background, black foreground), inverse_silhouette, foreground_shaded "
                      "(background black), shaded (both shaded)."),
         Param.floats("foreground_ids", [], doc="Foreground object ids; empty: the header's npr:foregroundIds, else every object."),
-        *light_params(),
+        *light_params(NORMALS_SPACE_DOC),
         Param.float("threshold", 0.3, min=0.0, max=1.0, doc="Black/white boundary on L·N for the shaded modes."),
         Param.bool("stylistic_shadows", True, doc="Shadows black on foreground objects, inverted on background ones (Fig. 43)."),
         Param.color("sky", [0.0, 0.0, 0.0], doc="Colour of empty pixels in shaded mode."),
@@ -211,7 +230,8 @@ def sin_city(ctx: Context, image: Image, *, mode: str, foreground_ids: list[floa
              aa_width: float) -> Image:
     """Frank Miller's Sin City (Spindler et al.): four modes and stylistic shadows (§4.2.1, Fig. 42-43); add DoubleContour after it."""
     ids = get_ids(image)
-    planes = normal_planes(image) if image.has_role("normal") else None
+    # as stored (any space): |N| for the surface mask; N·L below only in the shaded modes / accents
+    planes = raw_normal_planes(image) if image.has_role("normal") else None
     surf = surface_mask(image, planes) & (ids > 0) if image.has_role("depth") or planes is not None else ids > 0
     fg_list = fg_ids_of(image, [int(x) for x in foreground_ids])
     if fg_list is None:
@@ -223,7 +243,7 @@ def sin_city(ctx: Context, image: Image, *, mode: str, foreground_ids: list[floa
     accent = accent_rgb = None
     aa = aa_width if filter == "aa" else 0.0
     if planes is not None and (mode in ("foreground_shaded", "shaded") or accent_ids):
-        lv = resolve_light(ctx, image, light_direction, light_space, light)
+        planes, lv = shading_light(ctx, image, light_direction, light_space, light)
         u = sh.n_dot(planes, lv)
         bw = filtered_ramp(band_ramp([threshold], [0.0, 1.0]), filter, 0)
         shade = np.array(sample_ramp(bw, u, aa_width=aa, valid=surf, channels=3)[..., 0])
@@ -236,7 +256,7 @@ def sin_city(ctx: Context, image: Image, *, mode: str, foreground_ids: list[floa
                 accent_rgb *= mat
     shadow = None
     if stylistic_shadows:
-        shadow = shadow_plane(image, light)
+        shadow = shadow_plane(image, light)  # NaN: occluded
         if shadow is None:
             ctx.warn_once("shadow", "no shadow matte (shadow role): no stylistic shadows")
     rgb = ops.sin_city(mode, surface=surf, foreground=fg, shade=shade, shadow=shadow, sky=sky[:3],

@@ -599,14 +599,16 @@ def shade_smoke(
     ramp: Any = "three_tone",
     ambient: np.ndarray | Sequence[float] = (0.1, 0.1, 0.12),
     light_color: Sequence[float] = (1.0, 1.0, 1.0),
-    ambient_mode: str = "modulate",
+    ambient_mode: str = "add",
 ) -> np.ndarray:
     """Cartoon smoke shading (§4.3.2, eq 28-29): ``K_a(x, y) + C · K_L · q(max(0, N·L))``, ``α`` = coverage.
 
     ``q`` is a quantization ramp (a 1D texture). ``ambient_mode``:
-    ``add`` is eq 28 as printed; ``modulate`` multiplies the ambient fill by
-    ``C`` too (``C · (K_a + K_L q)``), which keeps the black outline rings
-    (``C = 0``) black. The result is premultiplied RGBA.
+    ``add`` (the default) is eq 28 as printed, so the black outline rings
+    (``C = 0``) show the ambient fill ``K_a``; ``modulate`` is a deviation
+    from eq 28 that multiplies the ambient fill by ``C`` too
+    (``C · (K_a + K_L q)``), which keeps the rings black. The result is
+    premultiplied RGBA.
 
     Parameters
     ----------
@@ -627,9 +629,9 @@ def shade_smoke(
     light_color : sequence of 3 float
         ``K_L``, linear RGB.
     ambient_mode : str
-        One of :data:`AMBIENT_MODES`: ``modulate`` (``C (K_a + K_L q)``,
-        keeps the outline rings black) or ``add`` (eq 28 as printed,
-        ``K_a + C K_L q``).
+        One of :data:`AMBIENT_MODES`: ``add`` (default; eq 28 as printed,
+        ``K_a + C K_L q``) or ``modulate`` (``C (K_a + K_L q)``, a deviation
+        that keeps the outline rings black).
 
     Returns
     -------
@@ -641,11 +643,14 @@ def shade_smoke(
     --------
     >>> n = np.zeros((1, 1, 3), np.float32); n[..., 2] = 1
     >>> out = shade_smoke(n, np.ones((1, 1, 3), np.float32), np.ones((1, 1)), light=(0, 0, 1),
-    ...                   ramp=[[0, 0.2], [0.5, 1.0]], ambient=(0.1, 0.1, 0.1), ambient_mode="add")
+    ...                   ramp=[[0, 0.2], [0.5, 1.0]], ambient=(0.1, 0.1, 0.1))
     >>> [round(float(x), 4) for x in out[0, 0]]
     [1.1, 1.1, 1.1, 1.0]
     >>> black = np.zeros((1, 1, 3), np.float32)   # an outline ring texel: C = 0
-    >>> shade_smoke(n, black, np.ones((1, 1)), light=(0, 0, 1), ambient=(0.1, 0.1, 0.1))[0, 0].tolist()
+    >>> [round(float(x), 4) for x in shade_smoke(n, black, np.ones((1, 1)), light=(0, 0, 1), ambient=(0.1, 0.1, 0.1))[0, 0]]
+    [0.1, 0.1, 0.1, 1.0]
+    >>> shade_smoke(n, black, np.ones((1, 1)), light=(0, 0, 1), ambient=(0.1, 0.1, 0.1),
+    ...             ambient_mode="modulate")[0, 0].tolist()
     [0.0, 0.0, 0.0, 1.0]
     """
     if ambient_mode not in AMBIENT_MODES:

@@ -3,7 +3,12 @@ shadows, Winnemöller's 2D specular ramp and its constant-view-vector approximat
 
 Conventions: camera space (x right, y up, +z towards the viewer); normals are
 ``(H, W, 3)`` float32 (or a tuple of three ``(H, W)`` planes, which avoids a
-copy); light directions point *towards* the light. ``u = max(L·N, 0)`` is the
+copy); light directions point *towards* the light. Functions that only take
+``L·N`` (:func:`n_dot`, :func:`lambert`, :func:`cel_shade`) work in any space
+where the normals and the light agree, e.g. world-space normals (Blender) with
+a world-space light; only the view-dependent terms (``R·V``, ``N·V``) need
+camera space. Shadow mattes are visibility: 1 lit, 0 occluded, clipped to
+[0, 1], and NaN counts as occluded (0). ``u = max(L·N, 0)`` is the
 Painter's texture coordinate (eq 4, Fig. 15). Non-finite or zero-length
 normals give ``u = 0`` (the darkest band), never NaN.
 """
@@ -68,7 +73,8 @@ def n_dot(normals: Any, v: Any) -> np.ndarray:
     Parameters
     ----------
     normals : ndarray or tuple of 3 planes
-        ``(H, W, 3)`` float32 camera-space normals (or three ``(H, W)`` planes).
+        ``(H, W, 3)`` float32 normals (or three ``(H, W)`` planes), in the
+        space of ``v`` (camera space for view vectors).
     v : sequence of 3 float or ndarray
         Direction (3 finite numbers, not all 0; normalised here), or
         ``(H, W, 3)`` float32 unit vectors (used as given).
@@ -76,7 +82,8 @@ def n_dot(normals: Any, v: Any) -> np.ndarray:
     Returns
     -------
     ndarray
-        ``(H, W)`` float32; NaN where a normal is NaN.
+        ``(H, W)`` float32; NaN where a normal is NaN (or an infinite
+        component meets a zero one), without a RuntimeWarning.
 
     Examples
     --------
@@ -86,17 +93,18 @@ def n_dot(normals: Any, v: Any) -> np.ndarray:
     """
     nx, ny, nz = _planes(normals)
     va = np.asarray(v)
-    if va.ndim == 3:
-        vx, vy, vz = _planes(va, "v")
-        out = nx * vx
-        out += ny * vy
-        out += nz * vz
+    with np.errstate(invalid="ignore", over="ignore"):  # inf normals: NaN (documented), no warning
+        if va.ndim == 3:
+            vx, vy, vz = _planes(va, "v")
+            out = nx * vx
+            out += ny * vy
+            out += nz * vz
+            return out
+        lv = _unit(v, "direction")
+        out = nx * lv[0]
+        out += ny * lv[1]
+        out += nz * lv[2]
         return out
-    lv = _unit(v, "direction")
-    out = nx * lv[0]
-    out += ny * lv[1]
-    out += nz * lv[2]
-    return out
 
 
 def lambert(normals: Any, light: Sequence[float]) -> np.ndarray:
@@ -107,8 +115,8 @@ def lambert(normals: Any, light: Sequence[float]) -> np.ndarray:
     Parameters
     ----------
     normals : ndarray or tuple of 3 planes
-        ``(H, W, 3)`` float32 camera-space unit normals, or their three
-        ``(H, W)`` planes.
+        ``(H, W, 3)`` float32 unit normals (camera or world space, matching
+        ``light``), or their three ``(H, W)`` planes.
     light : sequence of 3 float
         Direction towards the light, in the normals' space (3 finite
         numbers, not all 0; normalised here).
@@ -223,10 +231,10 @@ def cel_shade(
     Parameters
     ----------
     normals : ndarray or tuple of 3 planes
-        ``(H, W, 3)`` float32 camera-space unit normals (or three ``(H, W)``
-        float32 planes).
+        ``(H, W, 3)`` float32 unit normals, camera or world space (or three
+        ``(H, W)`` float32 planes).
     light : sequence of 3 float
-        Direction towards the light, camera space.
+        Direction towards the light, in the normals' space.
     ramp : Ramp, JSON ramp or preset name
         The 1D texture (:mod:`npr_comp.ops.ramps`).
     filter : str
@@ -239,8 +247,8 @@ def cel_shade(
     aa_width : float
         Edge width in pixels for ``aa``.
     shadow : ndarray, optional
-        ``(H, W)`` float32 visibility in [0, 1] (1 lit, 0 shadowed; NaN lit)
-        multiplying ``u``.
+        ``(H, W)`` float32 visibility in [0, 1] (1 lit, 0 shadowed; clipped;
+        NaN counts as occluded, 0) multiplying ``u``.
     material : ndarray or tuple of 3 planes, optional
         ``(H, W, 3)`` float32 linear colour (or three planes) multiplying
         the ramp (eq 4's ``a_m = d_m``).
@@ -301,8 +309,8 @@ def cel_shade(
         np.multiply(nx[r0:r1], l0, out=us)
         us += ny[r0:r1] * l1
         us += nz[r0:r1] * l2
-        if sh is not None:  # visibility in [0, 1]; NaN counts as lit
-            us *= np.fmax(np.fmin(sh[r0:r1], np.float32(1.0)), np.float32(0.0))
+        if sh is not None:  # visibility in [0, 1]; NaN counts as occluded (fmax(NaN, 0) = 0)
+            us *= np.fmin(np.fmax(sh[r0:r1], np.float32(0.0)), np.float32(1.0))
         ix = comp.index(us, idx[r0:r1])
         views = _strip_outs(rgb, r0, r1)
         temps = _contig(views)
@@ -335,7 +343,9 @@ def quantize_luminance(
 
     ``out = rgb · Y(ramp(Y)) / Y`` with ``Y`` the input luminance, so each
     pixel keeps its chromaticity and gets the band's luminance. ``Y <= 0``
-    (or non-finite) gives ``Y(ramp(0))`` grey.
+    gives the grey ``Y(ramp(Y))``; a non-finite ``Y`` gives a grey too:
+    ``NaN`` the level at 0, ``Y(ramp(0))``, ``+inf`` the ramp's last level.
+    The output is always finite and no RuntimeWarning is raised.
 
     Parameters
     ----------
@@ -375,16 +385,24 @@ def quantize_luminance(
     if rgb.ndim != 3 or rgb.shape[2] < 3:
         raise ParamError(f"rgb must be (H, W, 3), got shape {rgb.shape}")
     r = filtered_ramp(parse_ramp(ramp), filter, texels).luminance()
-    y = rgb[..., 0] * np.float32(0.2126)
-    y += rgb[..., 1] * np.float32(0.7152)
-    y += rgb[..., 2] * np.float32(0.0722)
-    level = sample_ramp(r, y, aa_width=aa_width if filter == "aa" else 0.0, valid=valid, channels=3)[..., 0]
-    ok = np.isfinite(y) & (y > 1e-8)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        k = np.where(ok, level / np.where(ok, y, 1.0), 0.0).astype(np.float32)
-    out = rgb[..., :3] * k[..., None]
-    out[~ok] = level[~ok][:, None]
-    return out.astype(np.float32)
+    # the ramp is constant beyond its end stops: clip the index just outside them (a finite, modest
+    # index for inf/huge values, so sampling never overflows; the ramp's worker threads do not see
+    # this function's errstate)
+    lo = np.float32(min(0.0, min(r.positions)) - 1.0)
+    hi = np.float32(max(1.0, max(r.positions)) + 1.0)
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):  # inf/NaN beauty: defined, no warnings
+        y = rgb[..., 0] * np.float32(0.2126)
+        y += rgb[..., 1] * np.float32(0.7152)
+        y += rgb[..., 2] * np.float32(0.0722)
+        ok = np.isfinite(y) & (y > 1e-8)
+        ys = np.clip(np.nan_to_num(y, nan=0.0), lo, hi)  # NaN -> 0; +-inf -> the ramp's ends
+        level = np.nan_to_num(sample_ramp(r, ys, aa_width=aa_width if filter == "aa" else 0.0, valid=valid,
+                                          channels=3)[..., 0], nan=0.0, posinf=0.0, neginf=0.0)
+        k = np.where(ok, level / np.where(ok, y, np.float32(1.0)), np.float32(0.0)).astype(np.float32)
+        out = rgb[..., :3] * k[..., None]
+        grey = ~ok | ~np.isfinite(out).all(axis=-1)  # also out-of-gamut overflow: the band's grey
+    out[grey] = level[grey][:, None]
+    return out.astype(np.float32, copy=False)
 
 
 def decaudin(
@@ -409,7 +427,7 @@ def decaudin(
         ``(H, W, 3)`` float32 linear flat colour (albedo, or a colour per id).
     lit : ndarray
         ``(L, H, W)`` or ``(H, W)`` float32 visibility per light in [0, 1]
-        (shadow matte times the backface test; NaN lit).
+        (shadow matte times the backface test; clipped; NaN counts as occluded, 0).
     shadow_tint : RGB
         Multiplier of the fully shadowed colour.
     merge : str
@@ -438,7 +456,7 @@ def decaudin(
         raise ParamError(f"lit must be (L, H, W) matching {flat.shape[:2]}, got shape {np.shape(lit)}")
     if merge not in MERGE_LIGHTS:
         raise ParamError(f"merge must be one of {', '.join(MERGE_LIGHTS)}, got {merge!r}")
-    v = np.clip(np.nan_to_num(v, nan=1.0), 0.0, 1.0)
+    v = np.clip(np.nan_to_num(v, nan=0.0), 0.0, 1.0)  # NaN: occluded
     if merge == "max":
         m = v.max(0)
     elif merge == "min":
@@ -724,9 +742,9 @@ def specular_shade(
     valid : ndarray of bool, optional
         ``(H, W)`` surface pixels (only these feed the ``aa`` gradient).
     shadow : ndarray, optional
-        ``(H, W)`` float32 visibility of the light in [0, 1] (1 lit, NaN
-        lit): multiplies both indices, so shadowed pixels take the darkest
-        diffuse band and no highlight.
+        ``(H, W)`` float32 visibility of the light in [0, 1] (1 lit; clipped;
+        NaN counts as occluded, 0): multiplies both indices, so shadowed
+        pixels take the darkest diffuse band and no highlight.
 
     Returns
     -------
@@ -762,7 +780,7 @@ def specular_shade(
     spec = specular_term(reflect_dot_view(nl, nv, ldv), shininess)
     dif = np.fmax(nl, np.float32(0.0))
     if shadow is not None:
-        sh = np.clip(np.nan_to_num(np.asarray(shadow, np.float32), nan=1.0), 0.0, 1.0)
+        sh = np.clip(np.nan_to_num(np.asarray(shadow, np.float32), nan=0.0), 0.0, 1.0)  # NaN: occluded
         dif *= sh
         spec *= sh
     if texture is not None:

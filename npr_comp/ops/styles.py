@@ -304,7 +304,8 @@ def stylistic_shadows(rgb: np.ndarray, shadow: np.ndarray, foreground: np.ndarra
     rgb : ndarray
         ``(H, W, 3)`` float32 the styled image, linear, in [0, 1].
     shadow : ndarray
-        ``(H, W)`` float32 visibility, 1 lit, 0 in shadow (clipped to [0, 1]; NaN lit).
+        ``(H, W)`` float32 visibility, 1 lit, 0 in shadow (clipped to [0, 1];
+        NaN counts as occluded, 0).
     foreground : ndarray of bool
         ``(H, W)`` foreground objects.
     surface : ndarray of bool, optional
@@ -331,7 +332,7 @@ def stylistic_shadows(rgb: np.ndarray, shadow: np.ndarray, foreground: np.ndarra
     rgb = np.asarray(rgb, np.float32)
     if rgb.ndim != 3 or rgb.shape[2] != 3:
         raise ParamError(f"rgb must be (H, W, 3), got shape {rgb.shape}")
-    s = 1.0 - np.clip(np.nan_to_num(np.asarray(shadow, np.float32), nan=1.0), 0.0, 1.0)
+    s = 1.0 - np.clip(np.nan_to_num(np.asarray(shadow, np.float32), nan=0.0), 0.0, 1.0)  # NaN: occluded
     if surface is not None:
         s = s * np.asarray(surface, bool)
     fg = np.asarray(foreground, bool)[..., None]
@@ -376,7 +377,8 @@ def sin_city(
         ``(H, W)`` float32 black/white shading in [0, 1] (needed by the
         shaded modes; clipped, NaN is 0).
     shadow : ndarray, optional
-        ``(H, W)`` float32 visibility in [0, 1] (1 lit) for :func:`stylistic_shadows`.
+        ``(H, W)`` float32 visibility in [0, 1] (1 lit; NaN occluded) for
+        :func:`stylistic_shadows`.
     sky : sequence of 3 float
         Linear RGB of the pixels outside ``surface`` in the ``shaded`` mode.
     accent : ndarray of bool, optional

@@ -106,8 +106,12 @@ def test_smoke_shading_eq28_29():
                       ambient_mode="add")
     assert add[0, 0].tolist() == pytest.approx([0.1 + 0.8, 0.2 + 0.4, 0.3, 1.0])  # K_a + C K_L q(max(0, N·L))
     assert add[0, 1].tolist() == pytest.approx([0.05, 0.1, 0.15, 0.5])  # premultiplied; outline = K_a
-    mod = shade_smoke(n, c, a, light=(0, 0, 1), ramp=q, ambient=(0.1, 0.2, 0.3), light_color=(0.8, 0.8, 0.8))
-    assert mod[0, 1, :3].tolist() == [0, 0, 0]  # modulate keeps the black outline black
+    default = shade_smoke(n, c, a, light=(0, 0, 1), ramp=q, ambient=(0.1, 0.2, 0.3), light_color=(0.8, 0.8, 0.8))
+    assert np.array_equal(default, add)  # the default is eq 28 as printed
+    mod = shade_smoke(n, c, a, light=(0, 0, 1), ramp=q, ambient=(0.1, 0.2, 0.3), light_color=(0.8, 0.8, 0.8),
+                      ambient_mode="modulate")
+    assert mod[0, 1, :3].tolist() == [0, 0, 0]  # modulate (a deviation) keeps the black outline black
+    assert mod[0, 0].tolist() == pytest.approx([1.0 * (0.1 + 0.8), 0.5 * (0.2 + 0.8), 0.0, 1.0])  # C (K_a + K_L q)
     side = shade_smoke(n, c, a, light=(1, 0, 0), ramp=q, ambient=(0, 0, 0), ambient_mode="add")
     assert side[0, 0, 0] == pytest.approx(0.25)  # N·L = 0: q(0)
     with pytest.raises(ParamError, match="ambient_mode"):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -88,7 +89,31 @@ def test_shadow_matte_and_material_multiply():
     sh = np.array([[1.0, 0.0, np.nan]], np.float32)
     mat = np.full((1, 3, 3), 0.5, np.float32)
     out = cel_shade(n, (0, 0, 1), [[0, 0.2], [0.5, 1.0]], shadow=sh, material=mat)
-    assert out[0, :, 0].tolist() == pytest.approx([0.5, 0.1, 0.5])  # shadowed: first band; NaN matte: lit
+    assert out[0, :, 0].tolist() == pytest.approx([0.5, 0.1, 0.1])  # shadowed: first band; NaN matte: occluded
+
+
+def test_nan_in_a_shadow_matte_counts_as_occluded_everywhere():
+    """The stylized-shadows convention (issue 7): NaN visibility is occluded (0), in every consumer."""
+    n = np.zeros((1, 4, 3), np.float32)
+    n[..., 2] = 1
+    nan = np.array([[np.nan, np.nan, 1.0, -np.inf]], np.float32)
+    zero = np.array([[0.0, 0.0, 1.0, 0.0]], np.float32)
+    ramp = [[0, 0.2], [0.5, 1.0]]
+    for f in ("nearest", "linear", "aa"):
+        assert np.array_equal(cel_shade(n, (0, 0, 1), ramp, shadow=nan, filter=f),
+                              cel_shade(n, (0, 0, 1), ramp, shadow=zero, filter=f)), f
+    assert cel_shade(n, (0, 0, 1), ramp, shadow=nan, filter="nearest")[0, :, 0].tolist() == pytest.approx(
+        [0.2, 0.2, 1.0, 0.2])
+    flat = np.ones((1, 4, 3), np.float32)
+    assert np.array_equal(decaudin(flat, nan, shadow_tint=(0.5, 0.5, 0.5)),
+                          decaudin(flat, zero, shadow_tint=(0.5, 0.5, 0.5)))
+    assert decaudin(flat, nan, shadow_tint=(0.5, 0.5, 0.5))[0, :, 0].tolist() == [0.5, 0.5, 1.0, 0.5]
+    v = np.array([0, 0, -1.0])
+    a = specular_shade(n, (0, 0, 1), v, shadow=nan)
+    b = specular_shade(n, (0, 0, 1), v, shadow=zero)
+    for x, y in zip(a, b):
+        assert np.array_equal(x, y)
+    assert a[1][0].tolist() == [0, 0, 1, 0] and a[2][0].tolist() == [0, 0, 1, 0]  # no light, no highlight
 
 
 def test_nan_and_zero_length_normals_give_the_darkest_band():
@@ -127,6 +152,40 @@ def test_quantize_luminance_keeps_hue_and_bands():
     assert np.allclose(y, [0.5, 0.05], atol=1e-6)  # each pixel takes its band's luminance
     assert np.allclose(out[0, 0] / out[0, 0, 2], [4, 2, 1], atol=1e-5)  # chromaticity kept
     assert np.isfinite(out).all() and np.allclose(out[0, 2], 0.05)
+
+
+def test_quantize_luminance_non_finite_pixels_are_defined_without_warnings():
+    rgb = np.array([[[np.inf, 0, 0], [np.nan, 0.1, 0.1], [np.inf, -np.inf, 0], [3e38, 3e38, 0],
+                     [-3e38, 3e38, 3e38], [0.4, 0.2, 0.1]]], np.float32)
+    ramp = band_ramp([0.1], [0.05, 0.5])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no RuntimeWarning leaks, from this function or the ramp's threads
+        for f in ("nearest", "linear", "aa"):
+            out = quantize_luminance(rgb, ramp, filter=f)
+            assert out.dtype == np.float32 and np.isfinite(out).all(), f
+    out = quantize_luminance(rgb, ramp, filter="nearest")
+    assert out[0, 0].tolist() == pytest.approx([0.5] * 3)  # +inf: the ramp's last level, grey
+    assert out[0, 1].tolist() == pytest.approx([0.05] * 3)  # NaN: the level at 0, grey
+    assert out[0, 2].tolist() == pytest.approx([0.05] * 3)  # inf - inf = NaN luminance
+    assert np.allclose(out[0, 5] / out[0, 5, 2], [4, 2, 1], atol=1e-5)  # a finite pixel keeps its hue
+
+
+def test_quantize_luminance_on_an_inf_nan_beauty(shared_data):
+    from npr_comp.io.aovs import read_aovs
+
+    path = shared_data / "TestImages" / "BrightRingsNanInf.exr"
+    if not path.exists():
+        pytest.skip(f"{path} not found")
+    rgb = read_aovs(str(path)).role_stack("beauty", 3)
+    assert not np.isfinite(rgb).all()  # the point of the file
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for f in ("nearest", "linear", "aa"):
+            out = quantize_luminance(rgb, band_ramp([0.2, 0.4], [0.1, 0.3, 0.7]), filter=f)
+            assert out.shape == rgb.shape and np.isfinite(out).all(), f
+    out = quantize_luminance(rgb, band_ramp([0.2, 0.4], [0.1, 0.3, 0.7]), filter="nearest")
+    y = out @ np.array([0.2126, 0.7152, 0.0722], np.float32)
+    assert np.isin(np.round(y, 3), np.float32([0.1, 0.3, 0.7])).all()  # every pixel, inf/NaN ones too, on a band
 
 
 # -- Decaudin --------------------------------------------------------------------------

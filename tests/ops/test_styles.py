@@ -114,6 +114,18 @@ def test_stylistic_shadows_black_on_foreground_inverted_on_background():
         sin_city("noir", surface=surf, foreground=fg)
 
 
+def test_nan_in_the_shadow_matte_counts_as_occluded():
+    surf, fg, shade = scene()
+    nan = np.full((1, 5), np.nan, np.float32)
+    zero = np.zeros((1, 5), np.float32)
+    a = sin_city("shaded", surface=surf, foreground=fg, shade=shade, shadow=nan, sky=(0.5, 0.5, 0.5))
+    b = sin_city("shaded", surface=surf, foreground=fg, shade=shade, shadow=zero, sky=(0.5, 0.5, 0.5))
+    assert np.array_equal(a, b) and a[0, :, 0].tolist() == [0, 0, 0, 1, 0.5]
+    rgb = np.full((1, 2, 3), 0.2, np.float32)
+    out = stylistic_shadows(rgb, np.array([[np.nan, np.nan]]), np.array([[True, False]]))
+    assert out[0, :, 0].tolist() == pytest.approx([0.0, 0.8])  # fg black, bg inverted: occluded
+
+
 def test_sin_city_accent_objects_keep_colour():
     surf, fg, shade = scene()
     acc = np.array([[False, False, True, False, False]])
