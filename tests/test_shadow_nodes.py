@@ -4,6 +4,7 @@ geometry-aware options, ContactSheet, needs, and the shipped graph on a syntheti
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -18,7 +19,8 @@ from npr_comp.image import Image, ImageMeta
 from npr_comp.io.aovs import read_aovs
 from npr_comp.io.exr import write_exr
 from npr_comp.io.images import read_image
-from npr_comp.ops.shadows import lp_distance, stylized_shadow
+from npr_comp.nodes._common import get_normals
+from npr_comp.ops.shadows import lp_distance, shadow_segments, stylized_shadow
 from npr_comp.registry import Context, get
 from npr_comp.testing import sphere_scene
 
@@ -152,6 +154,23 @@ def test_edge_aware_stops_at_depth_discontinuities(shot):
     assert (aware & ~on_sphere & ~base).sum() > 20  # still grows on the ground
     blurred = run("StylizedShadow", shot, abstraction=4.0, softness=2.0, edge_aware=True)
     assert np.isfinite(blurred["shadow.sun"]).all()
+
+
+def test_edge_aware_on_world_space_normals_without_a_camera(shot):
+    # a Blender-style file: world-space normals and no camera; crease angles need no rotation
+    meta = dataclasses.replace(shot.meta, normal_space="world", camera=None)
+    world = Image({n: shot[n] for n in shot.names}, meta)
+    with pytest.raises(ChannelError, match="worldToCamera"):
+        get_normals(world)  # what edge_aware used to call
+    got = run("StylizedShadow", world, inflation=5.0, abstraction=2.0, edge_aware=True)["shadow.sun"]
+    want = run("StylizedShadow", shot, inflation=5.0, abstraction=2.0, edge_aware=True)["shadow.sun"]
+    np.testing.assert_array_equal(got, want)  # the same planes: the same surfaces and guide
+    # and the same surfaces as the op with the raw normals, in any rotation of them
+    n = shot.role_stack("normal", 3)
+    rot = np.array([[0.0, -1.0, 0.0], [0.6, 0.0, -0.8], [0.8, 0.0, 0.6]], np.float32)
+    z = shot["Z"]
+    np.testing.assert_array_equal(shadow_segments(depth=z, normal=n @ rot.T, ids=shot["id"]),
+                                  shadow_segments(depth=z, normal=n, ids=shot["id"]))
 
 
 def test_occluder_distance_knobs(exr, tmp_path):

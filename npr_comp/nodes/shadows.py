@@ -79,7 +79,7 @@ def _ss_produces(p: Mapping[str, Any]) -> list[str]:
     ],
     produces=_ss_produces,
     category="shading",
-    version=1,
+    version=2,  # 2: world_units with proxy > 1 converts at the proxy resolution; edge_aware uses raw normals
 )
 def stylized_shadow(ctx: Context, image: Image, *, light: str, inflation: float, brightness: float, softness: float,
                     abstraction: float, p: float, method: str, tolerance: float, proxy: int, channel: str,
@@ -110,7 +110,9 @@ def stylized_shadow(ctx: Context, image: Image, *, light: str, inflation: float,
 
 def _edge_aware(ctx: Context, image: Image, depth_threshold: float, normal_threshold: float) -> dict[str, Any]:
     depth = get_depth(image) if image.has_role("depth") else None
-    normal = get_normals(image) if image.has_role("normal") else None
+    # the raw normal planes, in whatever space the file stores them: crease angles between
+    # neighbours do not depend on the space, and world-space files need no camera this way
+    normal = image.role_stack("normal", 3) if image.has_role("normal") else None
     ids = get_ids(image) if image.has_role("id") else None
     if depth is None and normal is None and ids is None:
         raise ChannelError("edge_aware needs a depth, normal or id AOV; channels present: "

@@ -9,8 +9,10 @@ the normalisation so that results are exact and testable).
 Definition (issue 7)
 --------------------
 * Non-binary mattes are thresholded at 0.5 (``V >= 0.5`` is lit); NaN is
-  occluded; integer mattes are compared as they are (nonzero is lit, no
-  rescaling).
+  occluded; unsigned integer mattes span their type's range and are
+  thresholded at half of it (``V / max >= 0.5``: uint8 ``V >= 128``, uint16
+  ``V >= 32768``); signed integers are compared with 0.5 as numbers
+  (``V >= 1``); bool is used as it is.
 * Boundary samples ``y``: the midpoints of the pixel edges between
   4-neighbours on opposite sides of the threshold, weight 1 each, so a sample
   sits half a pixel from the two pixel centres it separates. The image
@@ -146,8 +148,12 @@ def _lit_mask(visibility: np.ndarray, name: str = "visibility") -> np.ndarray:
         raise ParamError(f"{name} must have at least one pixel, got shape {a.shape}")
     if a.dtype == bool:
         return a.copy()
-    if a.dtype.kind in "iu":
-        return a >= 1
+    if a.dtype.kind == "u":
+        # unsigned integers are full-range mattes (uint8: 0..255): value / max >= 0.5, i.e. at or above
+        # half the range, max / 2 = 127.5 for uint8 -> a >= 128 (uint16: a >= 32768)
+        return a >= (int(np.iinfo(a.dtype).max) // 2 + 1)
+    if a.dtype.kind == "i":
+        return a >= 1  # signed integers are 0/1 values, compared with 0.5 as numbers
     if a.dtype.kind == "f":
         with np.errstate(invalid="ignore"):
             return a >= 0.5  # NaN -> False (occluded)
@@ -1030,7 +1036,9 @@ def lp_distance(visibility: np.ndarray, *, p: float = 8.0, method: str = "auto",
     visibility : ndarray
         ``(H, W)`` matte, 1 = lit, 0 = occluded; float16/32/64, integer or
         bool. Floats are thresholded at 0.5 (``V >= 0.5`` is lit), NaN is
-        occluded; integers: nonzero is lit.
+        occluded; unsigned integers at half their range (``V / max >= 0.5``:
+        uint8 ``V >= 128``, uint16 ``V >= 32768``); signed integers at 0.5 as
+        numbers (``V >= 1``); bool as it is.
     p : float
         Averaging exponent, > 1 (``inf`` allowed: the nearest-sample limit).
         Larger p follows the boundary more closely (sharper creases).
@@ -1232,9 +1240,14 @@ def stylized_shadow(visibility: np.ndarray, *, inflation: float = 0.0, brightnes
         full-resolution pixels.
     scale : ndarray, optional
         Geometry-aware distances: ``(H, W)`` world units per pixel on the
-        receiving surface (:func:`shadow_surface_scale`); ``D`` is converted
-        to world units (``D scale``) before filtering, so ``i`` and ``s`` are
-        world lengths (foreshortened with distance from the camera).
+        receiving surface (:func:`shadow_surface_scale`; NaN/inf/<= 0 =
+        unknown, the nearest known value is used); ``D`` is converted to
+        world units (``D scale``) before filtering, so ``i`` and ``s`` are
+        world lengths (foreshortened with distance from the camera). First
+        order: the scale at the receiving pixel, not a geodesic along the
+        surface. With ``proxy = k`` the conversion happens at ``1/k``
+        resolution with ``scale`` area-averaged (NaN-aware) over each proxy
+        pixel.
     segments : ndarray, optional
         ``(H, W)`` integer labels of surfaces (:func:`shadow_segments`):
         distances and blur do not leak across labels (each label is computed
@@ -1305,9 +1318,18 @@ def stylized_shadow(visibility: np.ndarray, *, inflation: float = 0.0, brightnes
             d = _signed_distance64(lit_s, p, method, tol, 1, info, math.hypot(hs, ws) + 1.0)
             fs = 0.5 * (h / hs + w / ws)
             g_s = None if guide is None else _resize_guide(guide, (hs, ws))
-            d = blur(d.astype(np.float32), alpha / fs, g_s) * np.float32(fs)
+            if scale is None:
+                d = blur(d.astype(np.float32), alpha / fs, g_s) * np.float32(fs)
+                lim = clamp
+            else:
+                # world units at the proxy resolution: D in full-resolution pixels (x fs) times the
+                # world size of a full-resolution pixel, averaged over each proxy pixel's footprint
+                d = np.clip(d.astype(np.float32) * np.float32(fs), -clamp, clamp)
+                sc_s = _downsample_scale(scale, (h, w), (hs, ws))
+                d = blur(_to_world(d, sc_s, clamp), alpha / fs, g_s)
+                lim = clamp * float(np.nanmax(sc_s))
             d = cv2.resize(d, (w, h), interpolation=cv2.INTER_LINEAR)
-            np.clip(d, -clamp, clamp, out=d)
+            np.clip(d, -lim, lim, out=d)
             info["proxy_shape"] = (hs, ws)
         else:
             d = _signed_distance64(lit, p, method, tol, 1, info, clamp).astype(np.float32)
@@ -1332,14 +1354,35 @@ def _resize_guide(g: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     return cv2.resize(g, (shape[1], shape[0]), interpolation=cv2.INTER_AREA)
 
 
-def _to_world(d: np.ndarray, scale: np.ndarray, clamp: float) -> np.ndarray:
+def _valid_scale(scale: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """``scale`` as float64 with NaN wherever it is not finite and positive (unknown)."""
     sc = np.asarray(scale, np.float64)
-    if sc.shape != d.shape:
-        raise ParamError(f"scale must have the matte's shape {d.shape}, got {sc.shape}")
+    if sc.shape != tuple(shape):
+        raise ParamError(f"scale must have the matte's shape {tuple(shape)}, got {sc.shape}")
     sc = np.where(np.isfinite(sc) & (sc > 0), sc, np.nan)
     if np.isnan(sc).all():
         raise ParamError("scale has no finite positive value")
-    sc = _fill_nearest(sc, np.ones(d.shape, bool))
+    return sc
+
+
+def _downsample_scale(scale: np.ndarray, shape: tuple[int, int], small: tuple[int, int]) -> np.ndarray:
+    """NaN-aware area average of ``scale`` onto the proxy grid ``small`` (the footprints of
+    :func:`_downsample_lit`): unknown pixels do not count; a proxy pixel with none known is NaN."""
+    sc = _valid_scale(scale, shape)
+    ok = np.isfinite(sc)
+    size = (small[1], small[0])
+    num = cv2.resize(np.where(ok, sc, 0.0), size, interpolation=cv2.INTER_AREA)
+    den = cv2.resize(ok.astype(np.float64), size, interpolation=cv2.INTER_AREA)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(den > 1e-9, num / den, np.nan).reshape(small)
+
+
+def _to_world(d: np.ndarray, scale: np.ndarray, clamp: float) -> np.ndarray:
+    """``d`` (pixels) times the world size of its pixel; unknown scales take the nearest known one.
+
+    First order: the local scale at the receiving pixel, not a geodesic along the surface.
+    """
+    sc = _fill_nearest(_valid_scale(scale, d.shape), np.ones(d.shape, bool))
     lim = clamp * float(np.nanmax(sc))
     return np.clip(d.astype(np.float64) * sc, -lim, lim).astype(np.float32)
 

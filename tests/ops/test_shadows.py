@@ -11,6 +11,7 @@ import textwrap
 
 import numpy as np
 import pytest
+from scipy import ndimage
 from scipy.special import gammaln
 
 import npr_comp
@@ -236,7 +237,7 @@ def test_extreme_mattes_and_p(name, p):
             continue
         assert d.shape == v.shape and d.dtype == np.float32
         assert not np.isnan(d).any()
-        lit = np.nan_to_num(v.astype(np.float64), nan=0.0) >= 0.5 if v.dtype.kind == "f" else v >= 1
+        lit = np.nan_to_num(v.astype(np.float64), nan=0.0) >= 0.5 if v.dtype.kind == "f" else v >= 128
         assert np.array_equal(d > 0, lit)
         s = stylized_shadow(v, p=p, method=method, abstraction=1.5, softness=1.0, brightness=0.2)
         _no_bad(s)
@@ -267,6 +268,26 @@ def test_nan_is_occluded_and_float16_matches_float32():
     np.testing.assert_array_equal(lp_distance(v > 0.5), lp_distance(v))
     soft = v * 0.4 + 0.3  # non-binary: thresholded at 0.5
     np.testing.assert_array_equal(lp_distance(soft), lp_distance(v))
+
+
+def test_unsigned_integer_mattes_threshold_at_half_their_range():
+    # a graded uint8 matte: 100 / 255 < 0.5 is occluded, 255 lit -- a boundary between columns 1 and 2
+    u8 = np.array([[100, 100, 255, 255]], np.uint8)
+    np.testing.assert_array_equal(lp_distance(u8, method="edt"), [[-1.5, -0.5, 0.5, 1.5]])
+    assert (stylized_shadow(u8, brightness=0.2) == np.float32([[0.2, 0.2, 1, 1]])).all()
+    # the threshold is exactly half the range: uint8 127 (0.498) occluded, 128 (0.502) lit
+    ramp = np.arange(256, dtype=np.uint8).reshape(16, 16)
+    d = lp_distance(ramp, method="exact")
+    np.testing.assert_array_equal(d > 0, ramp >= 128)
+    np.testing.assert_array_equal(d, lp_distance(ramp.astype(np.float32) / 255, method="exact"))
+    u16 = np.array([[0, 32767, 32768, 65535]], np.uint16)
+    np.testing.assert_array_equal(lp_distance(u16, method="edt"), [[-1.5, -0.5, 0.5, 1.5]])
+    graded = (ramp.astype(np.uint16) * 257)  # the same ramp over uint16's range
+    np.testing.assert_array_equal(lp_distance(graded, method="exact"), d)
+    # bool as it is; signed integers are 0/1 values compared with 0.5
+    np.testing.assert_array_equal(lp_distance(ramp >= 128, method="exact"), d)
+    i32 = np.array([[0, -3, 1, 7]], np.int32)
+    np.testing.assert_array_equal(lp_distance(i32, method="edt"), [[-1.5, -0.5, 0.5, 1.5]])
 
 
 @pytest.mark.parametrize("alpha", [0.0, 1e-6, 0.7, 30.0, 100.0, 1e4])
@@ -373,6 +394,36 @@ def test_8192_matte_in_bounded_memory():
     assert int(extra_kb) * 1024 < 10 * 8192 * 8192 * 4, f"{int(extra_kb) / 2**20:.2f} GiB extra"
 
 
+def test_default_method_matte_in_bounded_memory():
+    # `auto` (multilevel at p = 8) in a subprocess at 4096^2 (8192^2 takes ~22 s here and ~15 float32
+    # planes of extra RSS, measured by hand: docs/stylized_shadows.md); no pixel x sample arrays
+    code = textwrap.dedent("""
+        import resource, time, numpy as np, cv2
+        from npr_comp.ops.shadows import stylized_shadow
+        n = 4096
+        v = np.ones((n, n), np.float32)
+        cv2.circle(v, (2000, 2100), 750, 0.0, -1)
+        cv2.rectangle(v, (150, 250), (600, 3950), 0.0, -1)
+        base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        t = time.perf_counter()
+        info = {}
+        s = stylized_shadow(v, p=8.0, abstraction=4.0, softness=3.0, inflation=2.0, info=info)
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        centre = float(s[2100, 2000]), float(s[2100, 2751]), float(s[2100, 2754])
+        print(info["method"], int(np.isfinite(s).all()), float(s.min()), *centre, peak - base,
+              time.perf_counter() - t)
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    method, ok, smin, centre, edge, outside, extra_kb, secs = out.stdout.split()
+    assert method == "multilevel" and ok == "1" and float(smin) == 0.0
+    assert (float(centre), float(outside)) == (0.0, 1.0) and 0 < float(edge) < 1
+    # a float32 plane is 64 MiB here; measured ~16 of them (the pyramid, the near field, the blur,
+    # the transfer); a pixel x sample array would be ~10^4 of them
+    plane = 4096 * 4096 * 4
+    assert int(extra_kb) * 1024 < 24 * plane, f"{int(extra_kb) / 2**20:.2f} GiB extra"
+
+
 # --- proxy ---------------------------------------------------------------------------------------------
 def test_proxy_distances_in_full_resolution_pixels():
     v = np.ones((121, 157), np.float32)
@@ -388,6 +439,52 @@ def test_proxy_distances_in_full_resolution_pixels():
     s1 = stylized_shadow(v, abstraction=2.0, softness=2.0)
     assert s.shape == v.shape and np.mean(np.abs(s - s1)) < 0.02
     np.testing.assert_array_equal(lp_distance(np.ones((5, 6)), proxy=3), np.full((5, 6), np.inf, np.float32))
+
+
+def test_proxy_with_world_units_agrees_with_full_resolution():
+    # a receding ground: world units per pixel from 0.25 (top) to 1 (bottom), unknown on the right
+    h, w = 120, 150
+    yy, xx = np.mgrid[0:h, 0:w]
+    v = np.ones((h, w), np.float32)
+    v[:, :40] = 0
+    v[(yy - 60) ** 2 + (xx - 75) ** 2 < 15 ** 2] = 0
+    sc = np.repeat(np.linspace(0.25, 1.0, h)[:, None], w, 1).astype(np.float32)
+    sc[:, 130:] = np.nan  # background: no position there
+    kw = dict(inflation=5.0, softness=2.0, abstraction=2.0)
+    full = stylized_shadow(v, scale=sc, **kw)
+    shadow = full < 0.5
+    rows = shadow[:, :58].sum(1)  # the wall's shadow, grown by 4 world units: 16 px at the top, 4 at the bottom
+    assert rows[0] > rows[-1] + 8
+    inside = ndimage.distance_transform_edt(shadow)
+    outside = ndimage.distance_transform_edt(~shadow)
+    to_edge = np.where(shadow, inside, outside)  # pixels from the full-resolution shadow's edge
+    for k in (2, 3):
+        px = stylized_shadow(v, scale=sc, proxy=k, **kw)
+        assert np.isfinite(px).all()
+        assert np.max(np.abs((px[:, :58] < 0.5).sum(1) - rows)) <= k  # the proxy's usual boundary error
+        wrong = (px < 0.5) != shadow
+        assert to_edge[wrong].max(initial=0) <= k  # and only next to the edge, the disc's included
+        assert np.mean(np.abs(px - full)) < 0.02
+        no_scale = stylized_shadow(v, proxy=k, **kw)  # before the fix, scale was ignored with a proxy
+        assert np.max(np.abs((no_scale[:, :58] < 0.5).sum(1) - rows)) > 8
+    # a constant scale c: inflation and softness i c, s c in world units are i, s pixels, proxy or not
+    c = np.full(v.shape, 0.5, np.float32)
+    a = stylized_shadow(v, inflation=2.0, softness=1.0, scale=c, proxy=2)
+    b = stylized_shadow(v, inflation=4.0, softness=2.0, proxy=2)
+    np.testing.assert_allclose(a, b, atol=1e-4)
+
+
+def test_downsample_scale_is_nan_aware():
+    sc = np.array([[1.0, 3.0, np.nan, np.nan],
+                   [np.nan, 2.0, np.nan, -1.0],
+                   [4.0, 4.0, 8.0, np.inf],
+                   [4.0, 4.0, 8.0, 8.0]])
+    small = sh._downsample_scale(sc, (4, 4), (2, 2))
+    np.testing.assert_allclose(small[0, 0], 2.0)  # the mean of the three known values
+    assert np.isnan(small[0, 1])  # nothing known there (NaN, negative)
+    np.testing.assert_allclose(small[1], [4.0, 8.0])  # inf is unknown, not averaged in
+    world = sh._to_world(np.full((2, 2), 2.0, np.float32), small, 10.0)
+    assert np.isfinite(world).all() and world[0, 1] in (4.0, 16.0)  # filled from a neighbour
 
 
 # --- geometry-aware extension ----------------------------------------------------------------------------
@@ -502,6 +599,10 @@ def test_bad_mattes():
         lp_distance(np.ones((3, 3), complex))
     with pytest.raises(ParamError, match="scale"):
         stylized_shadow(np.ones((4, 4)), scale=np.ones((3, 3)))
+    with pytest.raises(ParamError, match="scale"):
+        stylized_shadow(np.ones((4, 4)), scale=np.ones((3, 3)), proxy=2)
+    with pytest.raises(ParamError, match="no finite positive"):
+        stylized_shadow(np.ones((4, 4)), scale=np.full((4, 4), np.nan), proxy=2)
 
 
 def test_library_exports():
