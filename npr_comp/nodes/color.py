@@ -32,15 +32,7 @@ def shuffle(ctx: Context, image: Image, *, mapping: Any, keep: bool, roles: Any)
     """Rearrange channels: copy, rename or set constants (Nuke's Shuffle)."""
     if not isinstance(mapping, Mapping):
         raise ParamError("Shuffle.mapping must be an object {output channel: input channel or number}")
-    h, w = image.shape
-    planes = {}
-    for out, src in mapping.items():
-        if isinstance(src, str):
-            planes[out] = image[src]
-        elif isinstance(src, (int, float)) and not isinstance(src, bool):
-            planes[out] = np.full((h, w), src, np.float32)
-        else:
-            raise ParamError(f"Shuffle.mapping.{out}: expected a channel name or a number, got {src!r}")
+    planes = ops.shuffle_channels(image.channels, mapping, keep=False)
     new_roles = {}
     for r, chans in (roles or {}).items():
         if r not in ROLES:

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 
 from ..errors import ParamError
 from ..image import Image, ImageMeta
+from ..ops import layout as ops
 from ..registry import Context, Input, Param, node
 from ._common import RGBA, get_rgba
 
@@ -38,32 +38,7 @@ def contact_sheet(ctx: Context, image0: Image, image1: Image | None, image2: Ima
     panels = [im for im in (image0, image1, image2, image3, image4, image5, image6, image7) if im is not None]
     if labels and len(labels) > len(panels):
         raise ParamError(f"{ctx.node}.labels: {len(labels)} captions for {len(panels)} connected panels")
-    cols = columns or len(panels)
-    rows = -(-len(panels) // cols)
-    ph = max(im.shape[0] for im in panels)
-    pw = max(im.shape[1] for im in panels)
-    cap = 0
-    if labels:
-        (_, th), base = cv2.getTextSize("Ag", cv2.FONT_HERSHEY_SIMPLEX, label_size, 1)
-        cap = th + base + 6
-    h = rows * (ph + cap) + (rows + 1) * gap
-    w = cols * pw + (cols + 1) * gap
-    out = np.empty((h, w, 4), np.float32)
-    out[:] = np.asarray(background, np.float32)
-    ink = np.zeros((h, w), np.uint8)  # captions are drawn as 8-bit coverage (OpenCV's text needs it)
-    for k, im in enumerate(panels):
-        r, c = divmod(k, cols)
-        y0 = gap + r * (ph + cap + gap)
-        x0 = gap + c * (pw + gap)
-        rgba = get_rgba(im, default=(0.0, 0.0, 0.0, 1.0))
-        out[y0:y0 + im.shape[0], x0:x0 + im.shape[1]] = rgba
-        if labels and k < len(labels) and labels[k]:
-            text = labels[k]
-            (tw, th), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, label_size, 1)
-            org = (x0 + max(0, (pw - tw) // 2), y0 + ph + th + 3)
-            cv2.putText(ink, text, org, cv2.FONT_HERSHEY_SIMPLEX, label_size, 255, 1, cv2.LINE_AA)
-    if labels:
-        a = (ink.astype(np.float32) / 255.0)[..., None]
-        out = out * (1.0 - a) + np.asarray(label_color, np.float32) * a
+    out = ops.contact_sheet([get_rgba(im, default=(0.0, 0.0, 0.0, 1.0)) for im in panels], columns=columns, gap=gap,
+                            background=background, labels=labels, label_size=label_size, label_color=label_color)
     meta = ImageMeta(roles={"beauty": RGBA}, frame=image0.meta.frame, attributes=dict(image0.meta.attributes))
     return Image({c: np.ascontiguousarray(out[..., i]) for i, c in enumerate(RGBA)}, meta)

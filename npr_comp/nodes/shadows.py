@@ -188,16 +188,15 @@ def apply_shadow(ctx: Context, image: Image, *, light: str, shadow: str, mode: s
         return _multiply(image, channels, s)
     lv = resolve_light(ctx, image, light_direction, light_space, light)
     n = get_normals(image)
-    ndotl = np.maximum(np.nan_to_num(n @ lv.astype(np.float32)), 0.0)
     e = _irradiance(image, light) * np.float32(exposure)
-    alb = image.role_stack("albedo", 3) if image.has_role("albedo") else np.ones(image.shape + (3,), np.float32)
-    direct = alb * (ndotl * s)[..., None] * (e / np.float32(math.pi))
+    alb = image.role_stack("albedo", 3) if image.has_role("albedo") else None
     rgba = get_rgba(image, default=(0.0, 0.0, 0.0, 1.0))
     surf = np.isfinite(n).all(-1) & (np.abs(n).sum(-1) > 0)
     if accumulate:
-        rgba[..., :3] += np.where(surf[..., None], direct, 0.0)
+        rgba[..., :3] += ops.shadowed_direct_light(n, lv, s, albedo=alb, irradiance=e)
     else:
-        rgba[..., :3] = np.where(surf[..., None], alb * np.float32(ambient) + direct, rgba[..., :3])
+        lit = ops.shadowed_direct_light(n, lv, s, albedo=alb, irradiance=e, ambient=ambient)
+        rgba[..., :3] = np.where(surf[..., None], lit, rgba[..., :3])
     return with_rgba(image, rgba)
 
 

@@ -5,13 +5,13 @@ All images are linear float32, channel-last. Nothing is clamped unless asked.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from ..errors import ParamError
 
-__all__ = ["grade", "merge", "MERGE_OPERATIONS", "constant", "luminance"]
+__all__ = ["grade", "merge", "MERGE_OPERATIONS", "constant", "luminance", "shuffle_channels"]
 
 MERGE_OPERATIONS = ("over", "multiply", "screen", "plus", "min", "max", "mix")
 
@@ -247,3 +247,56 @@ def luminance(rgb: np.ndarray) -> np.ndarray:
     """
     rgb = np.asarray(rgb, np.float32)
     return (rgb[..., 0] * 0.2126 + rgb[..., 1] * 0.7152 + rgb[..., 2] * 0.0722).astype(np.float32)
+
+
+def shuffle_channels(channels: Mapping[str, np.ndarray], mapping: Mapping[str, str | float], *,
+                     keep: bool = True) -> dict[str, np.ndarray]:
+    """Rearrange named planes: copy, rename or fill with constants (Nuke's Shuffle).
+
+    Not from the seed: channel plumbing (e.g. putting a depth AOV into R to
+    view it, or a matte into A).
+
+    Parameters
+    ----------
+    channels : mapping of str to ndarray
+        Input planes, each ``(H, W)`` float32, all the same shape.
+    mapping : mapping of str to str or float
+        Output channel -> input channel name, or a constant value.
+    keep : bool
+        Keep the input's other channels (unmapped names pass through).
+
+    Returns
+    -------
+    dict of str to ndarray
+        The output planes (inputs are shared, not copied; constants are new).
+
+    Raises
+    ------
+    ParamError
+        A source channel that is missing (listing those present), a value
+        that is neither a name nor a number, or constants without any plane
+        to take the size from.
+
+    Examples
+    --------
+    >>> z = np.full((1, 2), 3.0, np.float32)
+    >>> out = shuffle_channels({"Z": z}, {"R": "Z", "A": 1.0}, keep=False)
+    >>> sorted(out), out["R"].tolist(), out["A"].tolist()
+    (['A', 'R'], [[3.0, 3.0]], [[1.0, 1.0]])
+    """
+    shape = next((np.shape(p) for p in channels.values()), None)
+    out: dict[str, np.ndarray] = dict(channels) if keep else {}
+    new: dict[str, np.ndarray] = {}
+    for dst, src in mapping.items():
+        if isinstance(src, str):
+            if src not in channels:
+                raise ParamError(f"shuffle: no channel '{src}' for '{dst}'; channels present: {', '.join(channels) or '(none)'}")
+            new[dst] = channels[src]
+        elif isinstance(src, (int, float)) and not isinstance(src, bool):
+            if shape is None:
+                raise ParamError(f"shuffle: a constant for '{dst}' needs at least one input channel for the size")
+            new[dst] = np.full(shape, src, np.float32)
+        else:
+            raise ParamError(f"shuffle: '{dst}' maps to {src!r}; expected a channel name or a number")
+    out.update(new)
+    return out
