@@ -330,3 +330,97 @@ def test_outline_min_pixels_despeckles():
     img = img.with_channels({"Z": z})
     assert run("Outline", img, use_normal=False, aa="none", width=1)["lines"][19:22, 19:22].sum() == 4
     assert run("Outline", img, use_normal=False, aa="none", width=1, min_pixels=6)["lines"][17:24, 17:24].sum() == 0
+
+
+# --- the Outline pipeline against the ops it stands for ------------------------------------------
+def _spheres(h: int, w: int, seed: int, policy: str = "auto") -> Image:
+    """Random spheres on a background of policy ``policy`` (0 for zero/auto, +inf for inf), with ids."""
+    rng = np.random.default_rng(seed)
+    bg = 0.0 if policy in ("auto", "zero") else np.inf
+    z = np.full((h, w), bg, np.float32)
+    ids = np.zeros((h, w), np.float32)
+    n = np.zeros((3, h, w), np.float32)
+    yy, xx = np.mgrid[:h, :w].astype(np.float32)
+    for k in range(5):
+        cy, cx, r, d = rng.uniform(0, h), rng.uniform(0, w), rng.uniform(6, h / 3), rng.uniform(3, 9)
+        dx, dy = (xx - cx) / r, (yy - cy) / r
+        inside = dx * dx + dy * dy < 1
+        dz = np.sqrt(np.clip(1 - dx * dx - dy * dy, 0, 1))
+        zs = d - r * 0.05 * dz
+        front = inside & ((z == bg) | (zs < z))
+        z[front], ids[front] = zs[front], k + 1
+        n[0][front], n[1][front], n[2][front] = dx[front], dy[front], dz[front]
+    l2 = np.sqrt((n ** 2).sum(0))
+    n /= np.where(l2 > 0, l2, 1)
+    rgb = rng.random((h, w)).astype(np.float32)
+    planes = {"R": rgb, "G": rgb * 0.5, "B": 1 - rgb, "A": np.ones((h, w), np.float32), "Z": z, "id": ids,
+              "N.X": n[0], "N.Y": n[1], "N.Z": n[2]}
+    roles = {"beauty": ("R", "G", "B", "A"), "depth": ("Z",), "id": ("id",), "normal": ("N.X", "N.Y", "N.Z")}
+    return Image(planes, ImageMeta(roles=roles, normal_space="camera", depth_background=policy))
+
+
+def _outline_reference(img: Image, *, width: float, inner_scale: float, aa: str, reduction_min: float,
+                       min_pixels: int, depth_threshold: float = 0.05, normal_threshold: float = 40.0):
+    """Outline spelled out with the public ops on the Read's canonical depth (dense planes everywhere)."""
+    from npr_comp.nodes._common import get_depth
+    from npr_comp.ops import edges as E
+
+    z = get_depth(img)
+    normals = [img["N.X"], img["N.Y"], img["N.Z"]]
+    outer = E.depth_edges(z, threshold=depth_threshold, background="inf") > 0
+    inner = E.normal_edges(normals, threshold=normal_threshold) > 0
+    inner &= ~E.far_side(z, threshold=depth_threshold, background="inf")
+    ide = E.id_edges(np.nan_to_num(img["id"], nan=0.0), depth=z, background="inf") > 0
+    fin = np.isfinite(z)
+    p = np.pad(fin, 1, constant_values=True)
+    bg = fin & ~(p[:-2, 1:-1] & p[2:, 1:-1] & p[1:-1, :-2] & p[1:-1, 2:])
+    outer |= ide & bg
+    inner |= ide & ~bg
+    inner &= ~outer
+    if min_pixels > 1:
+        keep = E.despeckle(outer | inner, min_pixels=min_pixels)
+        outer &= keep
+        inner &= keep
+
+    def widths(wd):
+        if reduction_min >= 1:
+            return wd
+        s = E.reduced_widths(np.where(fin, 1.0, np.inf), wd, start=0.0, end=2.0, minimum=reduction_min)  # shape
+        m = E.reduced_widths(np.where(fin, z, 1.0), wd, start=float(z[fin].min()), end=float(z[fin].max()),
+                             minimum=reduction_min)  # no auto re-run on the surfaces
+        return np.where(fin, m, s)
+
+    cov_o = E.line_coverage(outer, width=widths(width), aa=aa)
+    cov_i = E.line_coverage(inner, width=widths(width * inner_scale), aa=aa)
+    total = 1.0 - (1.0 - cov_o) * (1.0 - cov_i)
+    rgba = np.stack([img[c] for c in ("R", "G", "B", "A")], -1)
+    out = E.draw_lines(E.draw_lines(rgba, cov_i, color=(0, 0, 0, 1)), cov_o, color=(0, 0, 0, 1))
+    return out, total
+
+
+@pytest.mark.parametrize("aa", ["none", "fast", "exact", "smooth"])
+@pytest.mark.parametrize("policy", ["auto", "zero", "inf"])
+def test_outline_matches_the_ops_it_is_made_of(aa, policy):
+    """Same pixels as the public ops on the Read's canonical depth (policy applied once, then 'inf')."""
+    for seed, (h, w) in enumerate([(90, 130), (121, 77)]):
+        img = _spheres(h, w, seed, policy)
+        if policy != "auto":  # a far wall at 2e9: a surface under these policies
+            z = img["Z"].copy()
+            z[:8] = 2e9
+            img = img.with_channels({"Z": z})
+        for kw in ({"width": 2.5, "inner_scale": 0.5, "reduction_min": 0.5, "min_pixels": 6},
+                   {"width": 4.0, "inner_scale": 0.75, "reduction_min": 1.0, "min_pixels": 0}):
+            out = run("Outline", img, aa=aa, **kw)
+            rgba, total = _outline_reference(img, aa=aa, **kw)
+            assert np.abs(out["lines"] - total).max() <= 1e-6
+            got = np.stack([out[c] for c in ("R", "G", "B", "A")], -1)
+            assert np.abs(got - rgba).max() <= 1e-6
+
+
+def test_outline_repeated_calls_and_sizes_give_the_same_result():
+    """The lines pipeline keeps scratch buffers between calls: frames of other sizes in between change nothing."""
+    a, b = _spheres(90, 130, 1), _spheres(140, 60, 2)
+    first = {aa: run("Outline", a, aa=aa, width=3.0, reduction_min=0.5)["lines"] for aa in ("fast", "smooth")}
+    for aa in ("fast", "smooth"):
+        run("Outline", b, aa=aa, width=6.0)
+        assert np.array_equal(run("Outline", a, aa=aa, width=3.0, reduction_min=0.5)["lines"], first[aa])

@@ -13,6 +13,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import cv2
 import numpy as np
 
 from ..camera import view_vectors
@@ -82,23 +83,50 @@ def reduction_params() -> list[Param]:
     ]
 
 
-def _widths(ctx: Context, img: Image, width: float, p: Mapping[str, Any]) -> float | np.ndarray:
-    """A constant width, or a per-pixel map when width reduction is on and the image has depth."""
+def _depth_range(img: Image) -> tuple[float, float] | None:
+    """(nearest, farthest) finite depth of the frame (None: no surface), computed once per image."""
+
+    def make() -> tuple[float, float] | None:
+        z = get_depth(img)  # canonical: finite or +inf
+        if z.size > ops._TINY:
+            fg = cv2.compare(z, math.inf, cv2.CMP_LT)
+            if cv2.countNonZero(fg) == 0:
+                return None
+            lo, hi = cv2.minMaxLoc(z, mask=fg)[:2]
+            return float(lo), float(hi)
+        fin = z[np.isfinite(z)]
+        return (float(fin.min()), float(fin.max())) if fin.size else None
+
+    return img.memo("lines.depth_range", make)
+
+
+def _width_spec(ctx: Context, img: Image, width: float, p: Mapping[str, Any]) -> float | ops._Widths:
+    """A constant width, or the reduced widths of the depth (evaluated at the edge pixels only)."""
     if p["reduction_min"] >= 1.0 or width <= 0:
         return width
     if not img.has_role("depth"):
         ctx.warn_once("reduction", "width reduction needs a depth AOV; lines keep their width")
         return width
-    z = get_depth(img)
     start, end = p["reduction_start"], p["reduction_end"]
     if end <= start:
-        fin = z[np.isfinite(z)]
-        if fin.size == 0:
+        rng = _depth_range(img)
+        if rng is None:
             return width
-        start, end = float(fin.min()), float(fin.max())
+        start, end = rng
         if end <= start:
             return width
-    return ops.reduced_widths(z, width, start=start, end=end, minimum=p["reduction_min"])
+    return ops._Widths.reduced(get_depth(img), width, start=start, end=end, minimum=p["reduction_min"])
+
+
+def _coverage(edges: np.ndarray, width: float | ops._Widths, aa: str) -> ops._Coverage:
+    """Sparse line coverage of a uint8 or bool mask with a width (constant or reduced)."""
+    on8 = edges.view(np.uint8) if edges.dtype == bool else edges
+    if on8.size <= ops._TINY:  # OpenCV reads tiny arrays as scalars: the op pads them
+        if isinstance(width, ops._Widths):
+            width = ops._reduce(width.z, *width.args)
+        return ops._Coverage.of(ops.line_coverage(on8 > 0, width=width, aa=aa))
+    spec = width if isinstance(width, ops._Widths) else ops._Widths.of(width, on8.shape)
+    return ops._coverage(on8, spec, aa)
 
 
 # ---------------------------------------------------------------------------
@@ -142,8 +170,10 @@ def normal_edges(ctx: Context, aovs: Image, *, threshold: float, skip_far_side: 
                  channel: str) -> Image:
     """Normal (C1, crease) discontinuities as a matte (§3.1, Fig. 10d)."""
     n = _normal_planes(aovs)  # the angle between normals does not depend on their space
-    depth = get_depth(aovs) if skip_far_side else None
-    return with_matte(aovs, channel, ops.normal_edges(n, threshold=threshold, operator=operator, depth=depth))
+    e = ops.normal_edges(n, threshold=threshold, operator=operator)
+    if skip_far_side:  # as normal_edges(depth=...), on the canonical depth without scanning it again
+        e[ops.far_side(get_depth(aovs), threshold=0.05, background="inf")] = 0.0
+    return with_matte(aovs, channel, e)
 
 
 @node(
@@ -214,34 +244,75 @@ def detect_lines(ctx: Context, img: Image, *, operator: str = "neighbour", depth
     ChannelError
         None of the enabled detectors has its AOV.
     """
+    outer, inner, vn = _detect8(ctx, img, operator=operator, depth_threshold=depth_threshold,
+                                normal_threshold=normal_threshold, use_depth=use_depth, use_normal=use_normal,
+                                use_id=use_id, use_vn=use_vn, vn_threshold=vn_threshold, use_color=use_color,
+                                color_threshold=color_threshold, yfov=yfov)
+    return outer > 0, inner > 0, vn
+
+
+def _detect8(ctx: Context, img: Image, *, operator: str, depth_threshold: float, normal_threshold: float,
+             use_depth: bool, use_normal: bool, use_id: bool, use_vn: bool, vn_threshold: float, use_color: bool,
+             color_threshold: float, yfov: float) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """:func:`detect_lines` with 0/255 uint8 masks.
+
+    With the ``neighbour`` operator the depth steps are found once for the
+    depth edges and the far side that creases are kept off, and id edges are
+    decided only where the id changes (sparse), with their background test
+    at those pixels.
+    """
     h, w = img.shape
-    outer = np.zeros((h, w), bool)
-    inner = np.zeros((h, w), bool)
+    fast = operator == "neighbour" and h * w > ops._TINY
+    outer = np.zeros((h, w), np.uint8)
+    inner = np.zeros((h, w), np.uint8)
     vn = None
     used = False
     depth = get_depth(img) if img.has_role("depth") else None
+    far = None
+    zmax = None
+    if fast and depth is not None:
+        rng = _depth_range(img)
+        zmax = rng[1] if rng is not None else None
     if use_depth and depth is not None:
-        outer |= ops.depth_edges(depth, threshold=depth_threshold, operator=operator, background="inf",
-                                 perspective=_perspective(img)) > 0
+        if fast:
+            outer, far = ops._depth_steps8(depth, depth_threshold, zmax)
+        else:
+            outer[ops.depth_edges(depth, threshold=depth_threshold, operator=operator, background="inf",
+                                  perspective=_perspective(img)) > 0] = 255
         used = True
     if use_normal and img.has_role("normal"):
-        inner |= ops.normal_edges(_normal_planes(img), threshold=normal_threshold, operator=operator,
-                                  depth=depth, depth_threshold=depth_threshold) > 0
+        if fast:
+            e8 = ops._normal_edges8(_normal_planes(img), normal_threshold)[0]
+            if depth is not None:
+                if far is None:
+                    far = ops._depth_steps8(depth, depth_threshold, zmax)[1]
+                cv2.bitwise_and(e8, cv2.bitwise_not(far), dst=e8)
+            inner = e8
+        else:
+            e = ops.normal_edges(_normal_planes(img), threshold=normal_threshold, operator=operator)
+            if depth is not None:
+                e[ops.far_side(depth, threshold=depth_threshold, background="inf")] = 0.0
+            inner[e > 0] = 255
         used = True
     if use_id and img.has_role("id"):
-        ids = get_ids(img)
-        ide = ops.id_edges(ids, depth=depth, background="inf") > 0
-        if depth is not None:
-            bg = ops.background_adjacent(depth)
+        if depth is not None and h * w > ops._TINY:
+            on_bg, off_bg = ops._id_edge_split(img.role_plane("id"), depth)
+            outer.reshape(-1)[on_bg] = 255
+            inner.reshape(-1)[off_bg] = 255
         else:
-            zero = np.rint(ids) == 0
-            bg = np.zeros((h, w), bool)
-            bg[:, :-1] |= zero[:, 1:]
-            bg[:, 1:] |= zero[:, :-1]
-            bg[:-1] |= zero[1:]
-            bg[1:] |= zero[:-1]
-        outer |= ide & bg
-        inner |= ide & ~bg
+            ids = get_ids(img)
+            ide = ops.id_edges(ids, depth=depth, background="inf") > 0
+            if depth is not None:
+                bg = ops._background_adjacent(depth)
+            else:
+                zero = np.rint(ids) == 0
+                bg = np.zeros((h, w), bool)
+                bg[:, :-1] |= zero[:, 1:]
+                bg[:, 1:] |= zero[:, :-1]
+                bg[:-1] |= zero[1:]
+                bg[1:] |= zero[:-1]
+            outer[ide & bg] = 255
+            inner[ide & ~bg] = 255
         used = True
     if use_vn and img.has_role("normal"):
         try:
@@ -252,7 +323,7 @@ def detect_lines(ctx: Context, img: Image, *, operator: str = "neighbour", depth
             vn = ops.silhouette_edges(n_cam, _view(img, yfov), threshold=vn_threshold, softness=0.5)
             used = True
     if use_color and img.has_role("beauty"):
-        inner |= ops.color_edges(get_rgba(img)[..., :3], threshold=color_threshold, operator=operator) > 0
+        inner[ops.color_edges(get_rgba(img)[..., :3], threshold=color_threshold, operator=operator) > 0] = 255
         used = True
     if not used:
         raise ChannelError(
@@ -280,10 +351,12 @@ def detection_params() -> list[Param]:
     ]
 
 
+_DETECT_KEYS = ("operator", "depth_threshold", "normal_threshold", "use_depth", "use_normal", "use_id", "use_vn",
+                "vn_threshold", "use_color", "color_threshold", "yfov")
+
+
 def _detect(ctx: Context, img: Image, p: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    keys = ("operator", "depth_threshold", "normal_threshold", "use_depth", "use_normal", "use_id", "use_vn",
-            "vn_threshold", "use_color", "color_threshold", "yfov")
-    return detect_lines(ctx, img, **{k: p[k] for k in keys})
+    return detect_lines(ctx, img, **{k: p[k] for k in _DETECT_KEYS})
 
 
 def _rgba_planes(img: Image, background: Sequence[float]) -> np.ndarray:
@@ -309,14 +382,13 @@ def _rgba_planes(img: Image, background: Sequence[float]) -> np.ndarray:
     return out
 
 
-def _over(planes: np.ndarray, cov: np.ndarray, color: Sequence[float]) -> np.ndarray:
+def _over(planes: np.ndarray, cov: np.ndarray | ops._Coverage, color: Sequence[float]) -> np.ndarray:
     """Line colour over ``(4, H, W)`` planes with coverage, in place, touching only covered pixels (as ops.draw_lines)."""
-    flat = cov.reshape(-1)
-    idx = np.flatnonzero(flat > 0)
-    if idx.size:
-        c = np.clip(flat[idx], 0.0, 1.0) * np.float32(color[3])
+    sp = cov if isinstance(cov, ops._Coverage) else ops._Coverage.of(np.asarray(cov, np.float32))
+    if sp.idx.size:
+        c = np.clip(sp.val, 0.0, 1.0) * np.float32(color[3])
         with np.errstate(invalid="ignore", over="ignore"):  # a beauty holding inf stays non-finite
-            _over_pixels(planes, idx, c, color)
+            _over_pixels(planes, sp.idx, c, color)
     return planes
 
 
@@ -337,6 +409,22 @@ def _finish(img: Image, planes: np.ndarray | None, channel: str, cov: np.ndarray
 
 def _combine(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return 1.0 - (1.0 - a) * (1.0 - b)
+
+
+def _combine_sparse(a: ops._Coverage, b: ops._Coverage) -> np.ndarray:
+    """``_combine`` of two sparse coverages as a dense plane, computed only where either covers (same values)."""
+    out = np.zeros(a.shape, np.float32)
+    flat = out.reshape(-1)
+    if a.idx.size:
+        flat[a.idx] = _combine(a.val, np.float32(0.0))
+    if b.idx.size:
+        av = np.zeros(b.idx.shape, np.float32)  # a's coverage at b's pixels
+        if a.idx.size:
+            pos = np.minimum(np.searchsorted(a.idx, b.idx), a.idx.size - 1)
+            hit = a.idx[pos] == b.idx
+            av[hit] = a.val[pos[hit]]
+        flat[b.idx] = _combine(av, b.val)
+    return out
 
 
 @node(
@@ -377,28 +465,29 @@ def outline(ctx: Context, image: Image, *, depth_threshold: float, normal_thresh
     """
     p = locals()
     icolor = _color(inner_color, f"{ctx.node or 'Outline'}.inner_color", color)
-    outer, inner, vn = _detect(ctx, image, p)
+    outer, inner, vn = _detect8(ctx, image, **{k: p[k] for k in _DETECT_KEYS})  # 0/255 uint8
     if min_pixels > 1:
-        keep = ops.despeckle(outer | inner, min_pixels=min_pixels)
-        outer &= keep
-        inner &= keep
+        drop = ops._speckles(cv2.bitwise_or(outer, inner) if outer.size > ops._TINY else outer | inner, min_pixels)
+        if drop is not None:
+            outer.reshape(-1)[drop] = 0
+            inner.reshape(-1)[drop] = 0
     if lines == "outer":
-        inner[:] = False
+        inner[:] = 0
     elif lines == "inner":
-        outer[:] = False
+        outer[:] = 0
         vn = None
-    w_out = _widths(ctx, image, width, p)
-    w_in = _widths(ctx, image, width * inner_scale, p)
+    w_out = _width_spec(ctx, image, width, p)
+    w_in = _width_spec(ctx, image, width * inner_scale, p)
     same = inner_scale == 1.0 and icolor == list(color)
     if same:
-        cov_o = ops.line_coverage(outer | inner, width=w_out, aa=aa)
-        cov_i = np.zeros_like(cov_o)
+        cov_o = _coverage(outer | inner, w_out, aa)
+        cov_i = ops._Coverage(cov_o.shape)
     else:
-        cov_o = ops.line_coverage(outer, width=w_out, aa=aa)
-        cov_i = ops.line_coverage(inner, width=w_in, aa=aa)
+        cov_o = _coverage(outer, w_out, aa)
+        cov_i = _coverage(inner, w_in, aa)
     if vn is not None:
-        cov_o = np.maximum(cov_o, vn)
-    total = _combine(cov_o, cov_i) if not same else cov_o
+        cov_o = ops._Coverage.of(np.maximum(cov_o.dense(), vn))
+    total = _combine_sparse(cov_o, cov_i) if not same else cov_o.dense()
     planes = None
     if draw:
         planes = _rgba_planes(image, background)
@@ -431,11 +520,11 @@ def draw_lines(ctx: Context, image: Image, *, channels: list[str], width: float,
     """Edge mattes turned into anti-aliased lines of a width (reduced with distance) over the beauty."""
     if not channels:
         raise ParamError(f"{ctx.node or 'DrawLines'}.channels: give at least one edge matte channel")
-    masks = [np.nan_to_num(image[c]) >= 0.5 for c in channels]
+    masks = [ops._mask(image[c]) for c in channels]
     edges = np.logical_or.reduce(masks)
-    cov = ops.line_coverage(edges, width=_widths(ctx, image, width, locals()), aa=aa)
+    cov = _coverage(edges, _width_spec(ctx, image, width, locals()), aa)
     planes = _over(_rgba_planes(image, background), cov, color) if draw else None
-    return _finish(image, planes, channel, cov)
+    return _finish(image, planes, channel, cov.dense())
 
 
 # ---------------------------------------------------------------------------
@@ -535,7 +624,7 @@ def double_contour(ctx: Context, image: Image, *, white_width: float, black_widt
 # ---------------------------------------------------------------------------
 def _source_mask(ctx: Context, img: Image, channel: str, p: Mapping[str, Any]) -> np.ndarray:
     if channel:
-        return np.nan_to_num(img[channel]) >= 0.5
+        return ops._mask(img[channel])
     outer, inner, _ = _detect(ctx, img, p)
     return outer | inner
 

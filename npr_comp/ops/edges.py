@@ -50,13 +50,14 @@ polylines at 4x4 supersampling).
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Sequence
 
 import cv2
 import numpy as np
 
 from ..errors import ParamError
-from .depth import canonical_depth
+from .depth import canonical_depth, parse_depth_background
 
 __all__ = [
     "EDGE_OPERATORS",
@@ -92,6 +93,20 @@ def _check_2d(name: str, a: np.ndarray) -> np.ndarray:
     if a.ndim != 2:
         raise ParamError(f"{name} must be (H, W), got shape {a.shape}")
     return a
+
+
+def _canonical(depth: np.ndarray, background: str | float = "auto", far: float | None = None) -> np.ndarray:
+    """:func:`~npr_comp.ops.depth.canonical_depth`, with a one-pass check for a plane that is canonical already.
+
+    Under ``"inf"`` a float32 plane without NaN or -inf is returned as it is;
+    its minimum (NaN when it holds one) tells, in one pass instead of two.
+    """
+    a = np.asarray(depth)
+    if a.dtype == np.float32 and a.size and parse_depth_background(background) == "inf":
+        m = float(a.min())
+        if m == m and m != -math.inf:
+            return a
+    return canonical_depth(a, background=background, far=far)
 
 
 def _check_operator(operator: str) -> str:
@@ -153,10 +168,13 @@ def _mark_u8(axis: int, first: np.ndarray | None, second: np.ndarray | None, out
         a, b = out[:, :-1], out[:, 1:]
     else:
         a, b = out[:-1], out[1:]
-    if first is not None:
-        a |= first
-    if second is not None:
-        b |= second
+    big = a.size > _TINY  # OpenCV writes into the (strided) views in place
+    for view, m in ((a, first), (b, second)):
+        if m is not None:
+            if big:
+                cv2.bitwise_or(view, m, dst=view)
+            else:
+                view |= m
 
 
 def _u8_to_mask(e: np.ndarray) -> np.ndarray:
@@ -252,13 +270,9 @@ def depth_edges(depth: np.ndarray, *, threshold: float = 0.05, operator: str = "
     if not (threshold > 0 and math.isfinite(threshold)):
         raise ParamError(f"threshold must be > 0, got {threshold}")
     _check_operator(operator)
-    z = canonical_depth(depth, background=background, far=far)
-    fg = np.isfinite(z)
-    edge = np.zeros(z.shape, bool)
-    if not fg.any():
-        return edge.astype(np.float32)
+    z = _canonical(depth, background, far)
     lim = np.float32(math.log1p(threshold))
-    if operator == "neighbour":
+    if operator == "neighbour":  # all background: every difference is NaN, no edge
         with np.errstate(divide="ignore", invalid="ignore"):
             lz = cv2.log(z) if z.size > _TINY else np.log(z)  # +inf on background
         e8 = np.zeros(z.shape, np.uint8)
@@ -269,6 +283,9 @@ def depth_edges(depth: np.ndarray, *, threshold: float = 0.05, operator: str = "
             d = _sub(b, a)  # > 0: the second pixel is farther; NaN between two background pixels
             _mark_u8(axis, _cmp(d, float(lim), cv2.CMP_GT), _cmp(d, -float(lim), cv2.CMP_LT), e8)
         return _u8_to_mask(e8)
+    fg = np.isfinite(z)
+    if not fg.any():
+        return np.zeros(z.shape, np.float32)
     zf = z[fg]
     if operator == "laplacian":
         if perspective:
@@ -316,30 +333,57 @@ def _normal_planes(normals) -> list[np.ndarray]:
     return list(cv2.split(n)) if n.flags.c_contiguous else [np.ascontiguousarray(n[..., k]) for k in range(3)]
 
 
+def _dot(a: list[np.ndarray], b: list[np.ndarray], bufs: list[np.ndarray]) -> np.ndarray:
+    """``a0 b0 + a1 b1 + a2 b2`` (in that order); on large planes into two flat float32 buffers (:func:`_buffers`)."""
+    if a[0].size <= _TINY:
+        return _add(_add(_mul(a[0], b[0]), _mul(a[1], b[1])), _mul(a[2], b[2]))
+    t, u = _view(bufs[0], a[0].shape), _view(bufs[1], a[0].shape)
+    cv2.multiply(a[0], b[0], dst=t)
+    cv2.multiply(a[1], b[1], dst=u)
+    cv2.add(t, u, dst=t)
+    cv2.multiply(a[2], b[2], dst=u)
+    return cv2.add(t, u, dst=t)
+
+
+def _unit_normals8(normals, bufs: list[np.ndarray] | None = None) -> tuple[list[np.ndarray], np.ndarray | None]:
+    """Unit normal planes and the valid mask as 0/255 uint8 (None: all valid); see :func:`_unit_normals`.
+
+    ``bufs``: two flat float32 scratch buffers (:func:`_buffers`) for the
+    squared lengths, free again when this returns.
+    """
+    planes = _normal_planes(normals)
+    if bufs is None and planes[0].size > _TINY:
+        bufs = _buffers(planes[0].shape, np.float32, 2)
+    l2 = _dot(planes, planes, bufs)
+    v8 = _cmp(l2, 1e-12, cv2.CMP_GT)  # NaN: not valid
+    big = l2.size > _TINY
+    n_valid = cv2.countNonZero(v8) if big else int(np.count_nonzero(v8))
+    if n_valid == 0:
+        return [np.zeros_like(p) for p in planes], v8
+    lo, hi = cv2.minMaxLoc(l2, mask=v8)[:2] if big else (float(l2[v8 > 0].min()), float(l2[v8 > 0].max()))
+    total = cv2.sumElems(l2)[0] if big else float(l2.sum())
+    finite = math.isfinite(total)
+    if lo > 0.998 and hi < 1.002:  # unit length already (renderers' normals usually are)
+        if finite:
+            return planes, (None if n_valid == l2.size else v8)
+        valid = v8 > 0
+        return [np.where(valid, p, np.float32(0.0)) for p in planes], v8
+    valid = v8 > 0
+    with np.errstate(invalid="ignore", over="ignore"):
+        valid &= l2 < np.float32(1e30)
+        inv = np.zeros_like(l2)
+        np.divide(1.0, np.sqrt(np.where(valid, l2, np.float32(1.0))), out=inv, where=valid)
+        return [np.where(valid, p * inv, np.float32(0.0)) for p in planes], valid.view(np.uint8) * np.uint8(255)
+
+
 def _unit_normals(normals) -> tuple[list[np.ndarray], np.ndarray | None]:
     """Unit normal planes and the valid mask (finite, non-zero length; None: all valid); invalid normals become 0.
 
     Normals that are unit length already (renderers' usually are) are not
     renormalised, which saves most of the work.
     """
-    planes = _normal_planes(normals)
-    l2 = _add(_add(_mul(planes[0], planes[0]), _mul(planes[1], planes[1])), _mul(planes[2], planes[2]))
-    v8 = _cmp(l2, 1e-12, cv2.CMP_GT)  # NaN: not valid
-    if not v8.any():
-        return [np.zeros_like(p) for p in planes], np.zeros(l2.shape, bool)
-    lo, hi = cv2.minMaxLoc(l2, mask=v8)[:2] if l2.size > _TINY else (float(l2[v8 > 0].min()), float(l2[v8 > 0].max()))
-    total = cv2.sumElems(l2)[0] if l2.size > _TINY else float(l2.sum())
-    finite = math.isfinite(total)
-    valid = v8 > 0
-    if lo > 0.998 and hi < 1.002:  # unit length already (renderers' normals usually are)
-        if finite:
-            return planes, (None if valid.all() else valid)
-        return [np.where(valid, p, np.float32(0.0)) for p in planes], valid
-    with np.errstate(invalid="ignore", over="ignore"):
-        valid &= l2 < np.float32(1e30)
-        inv = np.zeros_like(l2)
-        np.divide(1.0, np.sqrt(np.where(valid, l2, np.float32(1.0))), out=inv, where=valid)
-        return [np.where(valid, p * inv, np.float32(0.0)) for p in planes], valid
+    u, v8 = _unit_normals8(normals)
+    return u, (None if v8 is None else v8 > 0)
 
 
 def far_side(depth: np.ndarray, *, threshold: float = 0.05, background: str | float = "auto") -> np.ndarray:
@@ -375,7 +419,7 @@ def far_side(depth: np.ndarray, *, threshold: float = 0.05, background: str | fl
     >>> far_side(np.array([[2.0, 0.0]])).tolist()   # background (0) beside a surface
     [[False, True]]
     """
-    z = canonical_depth(_check_2d("depth", depth), background=background)
+    z = _canonical(_check_2d("depth", depth), background)
     if not threshold > 0:  # also refuses NaN
         raise ParamError(f"threshold must be > 0, got {threshold}")
     lim = float(math.log1p(threshold))
@@ -389,6 +433,83 @@ def far_side(depth: np.ndarray, *, threshold: float = 0.05, background: str | fl
         d = _sub(b, a)
         _mark_u8(axis, _cmp(d, -lim, cv2.CMP_LT), _cmp(d, lim, cv2.CMP_GT), e8)
     return e8 > 0
+
+
+_F32_MAX = float(np.finfo(np.float32).max)
+
+
+_SCRATCH = threading.local()  # per thread: slot name -> uint8 buffer
+_SCRATCH_MAX = 32 << 20  # bytes of scratch a thread keeps (the float32 and uint8 temporaries of a 1080p frame)
+
+
+def _buffers(shape: tuple[int, int], dtype, n: int, slot: str = "") -> list:
+    """``n`` flat buffers of ``H * W`` items; ``view(buf, shape)`` gives a contiguous array of a smaller shape.
+
+    With a ``slot`` name they are this thread's scratch buffers of that name,
+    kept between calls while they fit in :data:`_SCRATCH_MAX` in all: the
+    memory stays mapped, so the temporaries of every frame do not page-fault
+    and get zeroed by the kernel again. The caller must be done with them
+    before the slot is asked for again (the lines pipeline runs its steps
+    one after the other).
+    """
+    size = shape[0] * shape[1]
+    if not slot:
+        return [np.empty(size, dtype) for _ in range(n)]
+    cache = _SCRATCH.__dict__
+    nbytes = size * np.dtype(dtype).itemsize
+    out = []
+    for i in range(n):
+        key = f"{slot}{i}"
+        buf = cache.get(key)
+        if buf is None or buf.size < nbytes:
+            kept = sum(b.size for k, b in cache.items() if k != key)
+            buf = np.empty(nbytes, np.uint8)
+            if kept + nbytes <= _SCRATCH_MAX:
+                cache[key] = buf
+            else:
+                cache.pop(key, None)
+        out.append(buf[:nbytes].view(dtype))
+    return out
+
+
+def _view(buf: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    return buf[:shape[0] * shape[1]].reshape(shape)
+
+
+def _depth_steps8(z: np.ndarray, threshold: float, zmax: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Near and far side of the depth steps of a canonical plane (more than ``_TINY`` pixels) in one pass.
+
+    ``(near, far)``, 0/255 uint8: exactly :func:`depth_edges` (``neighbour``)
+    and :func:`far_side` of ``z`` under the ``"inf"`` policy, sharing the log
+    and the differences (OpenCV compares float32 with the threshold rounded
+    to float32, as both of them do). ``zmax``: the farthest finite depth,
+    when known; then the background (+inf) is taken as the largest float32,
+    whose log is much faster in OpenCV than that of +inf and, being far
+    beyond every surface, compares the same way (a step from every surface,
+    none between two background pixels).
+    """
+    lim = float(np.float32(math.log1p(threshold)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        zbuf, dbuf = _buffers(z.shape, np.float32, 2, "f")
+        lz = _view(zbuf, z.shape)
+        if zmax is not None and zmax > 0 and math.log(zmax) + lim + 1.0 < math.log(_F32_MAX):
+            cv2.min(z, _F32_MAX, dst=lz)
+            cv2.log(lz, dst=lz)
+        else:
+            cv2.log(z, dst=lz)
+    near = np.zeros(z.shape, np.uint8)
+    far = np.zeros(z.shape, np.uint8)
+    gbuf, lbuf = _buffers(z.shape, np.uint8, 2, "b")
+    for axis in (1, 0):
+        a, b = _pairs(lz, axis)
+        if a.size == 0:
+            continue
+        d = cv2.subtract(b, a, dst=_view(dbuf, a.shape))
+        gt = cv2.compare(d, lim, cv2.CMP_GT, dst=_view(gbuf, a.shape))
+        lt = cv2.compare(d, -lim, cv2.CMP_LT, dst=_view(lbuf, a.shape))
+        _mark_u8(axis, gt, lt, near)
+        _mark_u8(axis, lt, gt, far)
+    return near, far
 
 
 def normal_edges(normals: np.ndarray, *, threshold: float = 40.0, operator: str = "neighbour",
@@ -438,29 +559,47 @@ def normal_edges(normals: np.ndarray, *, threshold: float = 40.0, operator: str 
     return e
 
 
-def _normal_edges(normals, threshold: float, operator: str) -> np.ndarray:
+def _normal_edges8(normals, threshold: float) -> tuple[np.ndarray, list[np.ndarray], np.ndarray | None]:
+    """The ``neighbour`` creases as 0/255 uint8, with the unit planes and the 0/255 valid mask (None: all valid)."""
     if not 0 < threshold < 180:
         raise ParamError(f"threshold must be in (0, 180) degrees, got {threshold}")
-    _check_operator(operator)
-    u, valid = _unit_normals(normals)
+    planes = _normal_planes(normals)
+    shape = planes[0].shape
+    big = planes[0].size > _TINY
+    bufs = _buffers(shape, np.float32, 2, "f") if big else []
+    u, v8 = _unit_normals8(planes, bufs or None)  # then the buffers hold the dot products
     cos_t = float(math.cos(math.radians(threshold)))
-    e8 = np.zeros(u[0].shape, np.uint8)
-    v8 = None if valid is None else valid.view(np.uint8) * np.uint8(255)
+    e8 = np.zeros(shape, np.uint8)
+    hbuf, = _buffers(e8.shape, np.uint8, 1, "b") if big else (None,)
     for axis in (1, 0):
         a = [_pairs(c, axis) for c in u]
         if a[0][0].size == 0:
             continue
-        d = _add(_add(_mul(a[0][0], a[0][1]), _mul(a[1][0], a[1][1])), _mul(a[2][0], a[2][1]))
-        hit = _cmp(d, cos_t, cv2.CMP_LT)
-        if v8 is not None:
-            va, vb = _pairs(v8, axis)
-            hit = _and(_and(hit, va), vb)
+        d = _dot([p for p, _ in a], [q for _, q in a], bufs)
+        if big:
+            hit = cv2.compare(d, cos_t, cv2.CMP_LT, dst=_view(hbuf, d.shape))
+            if v8 is not None:
+                va, vb = _pairs(v8, axis)
+                cv2.bitwise_and(hit, va, dst=hit)
+                cv2.bitwise_and(hit, vb, dst=hit)
+        else:
+            hit = _cmp(d, cos_t, cv2.CMP_LT)
+            if v8 is not None:
+                va, vb = _pairs(v8, axis)
+                hit = _and(_and(hit, va), vb)
         _mark_u8(axis, hit, None, e8)
+    return e8, u, v8
+
+
+def _normal_edges(normals, threshold: float, operator: str) -> np.ndarray:
+    if not 0 < threshold < 180:
+        raise ParamError(f"threshold must be in (0, 180) degrees, got {threshold}")
+    _check_operator(operator)
+    e8, u, v8 = _normal_edges8(normals, threshold)
+    if operator == "neighbour" or min(e8.shape) < 3:
+        return _u8_to_mask(e8)
     edge = e8 > 0
-    if valid is None:
-        valid = np.ones(edge.shape, bool)
-    if operator == "neighbour" or min(valid.shape) < 3:
-        return edge.astype(np.float32)
+    valid = np.ones(edge.shape, bool) if v8 is None else v8 > 0
     chord2 = float(2.0 * math.sin(math.radians(threshold) / 2.0)) ** 2
 
     def sumsq(planes: list[np.ndarray]) -> np.ndarray:
@@ -519,7 +658,7 @@ def id_edges(ids: np.ndarray, *, depth: np.ndarray | None = None, background: st
         depth = _check_2d("depth", depth)
         if depth.shape != a.shape:
             raise ParamError(f"depth has shape {depth.shape}, ids {a.shape}")
-        z = canonical_depth(depth, background=background)
+        z = _canonical(depth, background)
     e8 = np.zeros(a.shape, np.uint8)
     for axis in (1, 0):
         ia, ib = _pairs(a, axis)
@@ -537,6 +676,60 @@ def id_edges(ids: np.ndarray, *, depth: np.ndarray | None = None, background: st
             second = _and(_or(_cmp(za, zb, cv2.CMP_GT), _and(same, b_big)), diff)
         _mark_u8(axis, first, second, e8)
     return _u8_to_mask(e8)
+
+
+def _clean_ids(raw: np.ndarray) -> np.ndarray:
+    """The ids :func:`id_edges` compares, from id values as the nodes read them (``nan_to_num`` first).
+
+    Element by element, so it can be applied to the few pixels that matter.
+    """
+    a = np.asarray(np.nan_to_num(raw, nan=0.0), np.float32)
+    return np.rint(np.where(np.isfinite(a), a, np.float32(0.0)))
+
+
+def _id_edge_split(ids: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The pixels of ``id_edges(nan_to_num(ids), depth=z)`` split by ``background_adjacent(z)``.
+
+    Returns flat indices (on, off the background; possibly repeated).
+    ``ids``: an id plane as read; ``z``: canonical depth (background +inf,
+    no NaN); both ``(H, W)``
+    with more than ``_TINY`` pixels. Only pairs whose raw values differ can
+    have different ids (:func:`_clean_ids` is a function of the value), so
+    only those are cleaned and decided, with the rule of :func:`id_edges`; a
+    pixel is next to the background when it is a surface with a background
+    4-neighbour inside the frame, as in :func:`background_adjacent`.
+    """
+    if ids.dtype != np.float32:
+        ids = _clean_ids(ids)
+    h, w = ids.shape
+    af, zf = ids.reshape(-1), z.reshape(-1)
+    parts = []
+    for axis, step in ((1, 1), (0, w)):
+        ia, ib = _pairs(ids, axis)
+        if ia.size == 0:
+            continue
+        pts = cv2.findNonZero(cv2.compare(ia, ib, cv2.CMP_NE))  # NaN differs from everything
+        if pts is None:
+            continue
+        i0 = _flat(pts, w)  # the first pixel of each pair (same (x, y) in the pair view and the frame)
+        i1 = i0 + step
+        va, vb = _clean_ids(af[i0]), _clean_ids(af[i1])
+        diff = va != vb
+        i0, i1, va, vb = i0[diff], i1[diff], va[diff], vb[diff]
+        za, zb = zf[i0], zf[i1]
+        same = za == zb
+        parts.append(i0[(zb > za) | (same & (va > vb))])
+        parts.append(i1[(za > zb) | (same & (vb > va))])
+    if not parts:
+        empty = np.zeros(0, np.int64)
+        return empty, empty
+    idx = np.concatenate(parts)  # a pixel marked from two pairs appears twice: harmless for the caller
+    r, c = idx // w, idx % w
+    bg = np.zeros(idx.shape, bool)
+    for ok, q in ((r > 0, idx - w), (r < h - 1, idx + w), (c > 0, idx - 1), (c < w - 1, idx + 1)):
+        bg |= ok & ~np.isfinite(zf[np.where(ok, q, idx)])
+    bg &= np.isfinite(zf[idx])
+    return idx[bg], idx[~bg]
 
 
 def color_edges(rgb: np.ndarray, *, threshold: float = 0.1, operator: str = "neighbour") -> np.ndarray:
@@ -643,6 +836,8 @@ def silhouette_edges(normals: np.ndarray, view: np.ndarray | Sequence[float] = (
     if not 0 <= softness <= 1:
         raise ParamError(f"softness must be in [0, 1], got {softness}")
     u, valid = _unit_normals(normals)
+    if valid is None:  # every normal valid
+        valid = np.ones(u[0].shape, bool)
     v = np.asarray(view, np.float32)
     if v.shape == (3,):
         vn = u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
@@ -684,7 +879,12 @@ def background_adjacent(depth: np.ndarray) -> np.ndarray:
     >>> background_adjacent(z).tolist()
     [[False, True, True, False]]
     """
-    fg = np.isfinite(canonical_depth(_check_2d("depth", depth))).astype(np.uint8)
+    return _background_adjacent(canonical_depth(_check_2d("depth", depth)))
+
+
+def _background_adjacent(z: np.ndarray) -> np.ndarray:
+    """:func:`background_adjacent` of a canonical depth plane (background +inf, no NaN): not scanned again."""
+    fg = (_cmp(z, math.inf, cv2.CMP_LT) > 0).view(np.uint8)  # finite
     cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
     inner = cv2.erode(fg, cross, borderType=cv2.BORDER_CONSTANT, borderValue=1)
     return (fg > 0) & (inner == 0)
@@ -717,15 +917,90 @@ def despeckle(edges: np.ndarray, *, min_pixels: int = 6) -> np.ndarray:
     >>> despeckle(e, min_pixels=3).astype(int)[[0, 2]].tolist()
     [[0, 0, 0, 0, 0, 0, 0, 0, 0], [1, 1, 1, 1, 1, 1, 0, 0, 0]]
     """
-    on = np.nan_to_num(np.asarray(_check_2d("edges", edges), np.float32), nan=0.0) >= 0.5
+    on = _mask(_check_2d("edges", edges))
     if min_pixels < 0:
         raise ParamError(f"min_pixels must be >= 0, got {min_pixels}")
     if min_pixels <= 1 or not on.any():
         return on
-    n, lab, stats, _ = cv2.connectedComponentsWithStats(on.view(np.uint8), connectivity=8)
-    keep = stats[:, cv2.CC_STAT_AREA] >= min_pixels
-    keep[0] = False
-    return keep[lab]
+    drop = _speckles(on.view(np.uint8), min_pixels)
+    if drop is not None:
+        on.reshape(-1)[drop] = False
+    return on
+
+
+def _mask(edges: np.ndarray) -> np.ndarray:
+    """``edges >= 0.5`` as a new bool array (NaN: False), without a NaN-cleaning pass."""
+    if edges.dtype == bool:
+        return edges.copy()
+    e = np.asarray(edges, np.float32)
+    if e.size > _TINY:
+        return (cv2.compare(e, 0.5, cv2.CMP_GE) > 0) if e.ndim == 2 else e >= np.float32(0.5)
+    with np.errstate(invalid="ignore"):
+        return e >= np.float32(0.5)
+
+
+def _speckles(on8: np.ndarray, min_pixels: int) -> np.ndarray | None:
+    """Flat indices of the pixels of 8-connected components smaller than ``min_pixels`` (None: there are none).
+
+    ``on8``: ``(H, W)`` uint8, non-zero on edge pixels. Each component has
+    one outer border (OpenCV's border following, 8-connected); a border of
+    ``n`` points visits at least ``n / 4`` distinct pixels, so only
+    components with a border shorter than ``4 min_pixels`` can be small:
+    those are labelled in their own bounding box (which holds the whole
+    component and nothing connected to it). Many candidates: one labelling
+    of the bounding box of all edge pixels instead.
+    """
+    h, w = on8.shape
+    if on8.size <= _TINY:
+        return _speckles_cc(on8, min_pixels)
+    contours, hier = cv2.findContours(on8, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
+    if not contours:
+        return None
+    outer = hier[0][:, 3] < 0
+    cand = [c for c, o in zip(contours, outer.tolist()) if o and len(c) < 4 * min_pixels]
+    if not cand:
+        return None
+    if len(cand) > 256:
+        return _speckles_cc(on8, min_pixels)
+    parts = []
+    for c in cand:
+        x, y, bw, bh = cv2.boundingRect(c)
+        x0, y0 = max(0, x - 1), max(0, y - 1)
+        patch = np.zeros((bh + 2, bw + 2 + 4), np.uint8)  # room for a one-pixel ring; >= 4 elements wide
+        sub = on8[y0:min(h, y + bh + 1), x0:min(w, x + bw + 1)]
+        patch[:sub.shape[0], :sub.shape[1]] = sub
+        _, lab, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(patch, 8, cv2.CV_32S, cv2.CCL_SPAGHETTI)
+        px, py = (int(v) for v in c[0, 0])
+        k = lab[py - y0, px - x0]
+        if stats[k, cv2.CC_STAT_AREA] < min_pixels:
+            rr, cc = np.nonzero(lab == k)
+            parts.append((rr + y0).astype(np.int64) * w + (cc + x0))
+    return np.concatenate(parts) if parts else None
+
+
+def _speckles_cc(on8: np.ndarray, min_pixels: int) -> np.ndarray | None:
+    """:func:`_speckles` by one labelling of the bounding box of the edge pixels."""
+    h, w = on8.shape
+    rows, cols = np.nonzero(on8) if on8.size <= _TINY else (None, None)
+    if rows is not None:
+        if rows.size == 0:
+            return None
+        x, y = int(cols.min()), int(rows.min())
+        bw, bh = int(cols.max()) - x + 1, int(rows.max()) - y + 1
+    else:
+        x, y, bw, bh = cv2.boundingRect(on8)
+    if bw == 0 or bh == 0:
+        return None
+    roi = np.zeros((bh, bw + 4), np.uint8)  # >= 4 elements wide: OpenCV reads tiny arrays as scalars
+    roi[:, :bw] = on8[y:y + bh, x:x + bw]
+    n, lab, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(roi, 8, cv2.CV_32S, cv2.CCL_SPAGHETTI)
+    small = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] < min_pixels) + 1
+    if small.size == 0:
+        return None
+    lut = np.zeros(n, bool)
+    lut[small] = True
+    rr, cc = np.nonzero(lut[lab])
+    return (rr + y).astype(np.int64) * w + (cc + x)
 
 
 # ---------------------------------------------------------------------------
@@ -765,43 +1040,142 @@ def reduced_widths(depth: np.ndarray, width: float, *, start: float, end: float,
     [[4.0, 2.5, 1.0, 1.0]]
     """
     z = canonical_depth(_check_2d("depth", depth))
+    _check_reduction(width, start, end, minimum)
+    return _reduce(z, width, start, end, minimum)
+
+
+def _check_reduction(width: float, start: float, end: float, minimum: float) -> None:
     if not (math.isfinite(start) and math.isfinite(end) and end > start):
         raise ParamError(f"reduction needs finite start < end, got start={start}, end={end}")
     if not 0 <= minimum <= 1:
         raise ParamError(f"minimum must be in [0, 1], got {minimum}")
     if not width >= 0:
         raise ParamError(f"width must be >= 0 pixels, got {width}")
+
+
+def _reduce(z: np.ndarray, width: float, start: float, end: float, minimum: float) -> np.ndarray:
+    """The reduced widths of float32 depths ``z`` (any shape; element by element, so a subset gives the same values)."""
     with np.errstate(invalid="ignore"):
-        s = np.clip((z - np.float32(start)) / np.float32(end - start), 0.0, 1.0)
-    s = np.nan_to_num(s, nan=1.0)
+        s = (z - np.float32(start)) / np.float32(end - start)
+    s = np.maximum(np.fmin(s, np.float32(1.0)), np.float32(0.0))  # clip to [0, 1], NaN -> 1
     s = s * s * (3 - 2 * s)
-    return (np.float32(width) * (1 - np.float32(1 - minimum) * s)).astype(np.float32)
+    return (np.float32(width) * (1 - np.float32(1 - minimum) * s)).astype(np.float32, copy=False)
 
 
-def _edge_widths(on: np.ndarray, width: float | np.ndarray) -> tuple[np.ndarray | None, float]:
-    """(per-edge-pixel widths or None for a constant, the largest width)."""
-    if np.ndim(width) == 0:
-        w = float(width)
-        if not (w >= 0 and math.isfinite(w)):
-            raise ParamError(f"width must be >= 0 pixels, got {width}")
-        return None, w
-    wm = np.asarray(width, np.float32)
-    if wm.shape != on.shape:
-        raise ParamError(f"width map has shape {wm.shape}, edges {on.shape}")
-    we = np.nan_to_num(wm[on], nan=0.0, posinf=0.0, neginf=0.0)
-    if (we < 0).any():
-        raise ParamError(f"widths must be >= 0 pixels, got a minimum of {float(we.min())}")
-    return we, float(we.max()) if we.size else 0.0
+class _Widths:
+    """Line widths at edge pixels: a constant, an ``(H, W)`` map, or the reduced widths of a depth plane.
+
+    Reduced widths are evaluated at the pixels asked for only (the same
+    values as :func:`reduced_widths`, which makes the whole map).
+    """
+
+    __slots__ = ("const", "wmap", "z", "args")
+
+    def __init__(self, const: float | None = None, wmap: np.ndarray | None = None, z: np.ndarray | None = None,
+                 args: tuple = ()):
+        self.const, self.wmap, self.z, self.args = const, wmap, z, args
+
+    @classmethod
+    def of(cls, width: float | np.ndarray, shape: tuple[int, int]) -> "_Widths":
+        """From ``line_coverage``'s ``width``: a number or a map of ``shape``."""
+        if np.ndim(width) == 0:
+            w = float(width)
+            if not (w >= 0 and math.isfinite(w)):
+                raise ParamError(f"width must be >= 0 pixels, got {width}")
+            return cls(const=w)
+        wm = np.asarray(width, np.float32)
+        if wm.shape != tuple(shape):
+            raise ParamError(f"width map has shape {wm.shape}, edges {tuple(shape)}")
+        return cls(wmap=wm)
+
+    @classmethod
+    def reduced(cls, z: np.ndarray, width: float, *, start: float, end: float, minimum: float) -> "_Widths":
+        """``reduced_widths(z, width, ...)`` of a canonical float32 depth plane, evaluated lazily."""
+        _check_reduction(width, start, end, minimum)
+        return cls(z=np.asarray(z, np.float32), args=(float(width), float(start), float(end), float(minimum)))
+
+    def _at(self, idx: np.ndarray) -> np.ndarray:
+        if self.z is not None:
+            return _reduce(self.z.reshape(-1)[idx], *self.args)
+        return self.wmap.reshape(-1)[idx]
+
+    def edge(self, idx: np.ndarray) -> tuple[np.ndarray | None, float]:
+        """(widths at the flat pixel indices ``idx`` or None for a constant, the largest width)."""
+        if self.const is not None:
+            return None, self.const
+        we = self._at(idx)
+        if self.z is None:
+            we = np.nan_to_num(we, nan=0.0, posinf=0.0, neginf=0.0)
+            if (we < 0).any():
+                raise ParamError(f"widths must be >= 0 pixels, got a minimum of {float(we.min())}")
+        return we, float(we.max()) if we.size else 0.0
+
+    def chain(self, idx: np.ndarray) -> np.ndarray:
+        """Widths at chain pixels for the ``smooth`` mode (a map's NaN reads 0, its infinities the largest float)."""
+        we = self._at(idx)
+        return we if self.z is not None else np.nan_to_num(we)
 
 
-def _cov_fast(on: np.ndarray, we: np.ndarray | None, w: float, binary: bool) -> np.ndarray:
-    """Chamfer (1, √2) distance cone in uint8 fixed point: value = (w/2 + 0.5 - d) * 16."""
-    start = np.zeros(on.shape, np.uint8)
-    if we is None:
-        start[on] = min(255, round((w / 2 + 0.5) * _FAST_SCALE))
-    else:
-        start[on] = np.clip(np.rint((we / 2 + 0.5) * _FAST_SCALE), 0, 255).astype(np.uint8)
-    iters = max(0, math.ceil(w / 2 + 0.5) - 1) if w > 0 else 0
+class _Coverage:
+    """A sparse coverage: ascending flat indices of the covered pixels and their float32 values (> 0)."""
+
+    __slots__ = ("shape", "idx", "val")
+
+    def __init__(self, shape: tuple[int, int], idx: np.ndarray | None = None, val: np.ndarray | None = None):
+        self.shape = tuple(shape)
+        self.idx = np.zeros(0, np.int64) if idx is None else idx
+        self.val = np.zeros(0, np.float32) if val is None else val
+
+    def dense(self) -> np.ndarray:
+        out = np.zeros(self.shape, np.float32)
+        if self.idx.size:
+            out.reshape(-1)[self.idx] = self.val
+        return out
+
+    @classmethod
+    def of(cls, cov: np.ndarray) -> "_Coverage":
+        """From a dense ``(H, W)`` float32 coverage (its pixels > 0)."""
+        if cov.size > _TINY:
+            pts = cv2.findNonZero(cv2.compare(cov, 0.0, cv2.CMP_GT))
+            if pts is None:
+                return cls(cov.shape)
+            idx = _flat(pts, cov.shape[1])
+        else:
+            idx = np.flatnonzero(cov > 0)
+        return cls(cov.shape, idx, cov.reshape(-1)[idx])
+
+
+def _flat(pts: np.ndarray, w: int, x0: int = 0, y0: int = 0) -> np.ndarray:
+    """Flat indices of ``cv2.findNonZero`` points (offset by ``x0``, ``y0``), ascending."""
+    xy = pts.reshape(-1, 2).astype(np.int64)
+    return (xy[:, 1] + y0) * w + (xy[:, 0] + x0)
+
+
+def _sparse_u8(plane: np.ndarray, w: int, x0: int, y0: int, scale: float, binary_at: int = 0) -> tuple:
+    """(flat indices, values) of the non-zero pixels of a uint8 ROI plane at ``(y0, x0)``: ``value * scale``.
+
+    ``binary_at > 0``: pixels >= it, value 1.
+    """
+    sel = cv2.compare(plane, binary_at, cv2.CMP_GE) if binary_at else plane
+    pts = cv2.findNonZero(sel)
+    if pts is None:
+        return np.zeros(0, np.int64), np.zeros(0, np.float32)
+    xy = pts.reshape(-1, 2)
+    idx = (xy[:, 1].astype(np.int64) + y0) * w + (xy[:, 0] + x0)
+    if binary_at:
+        return idx, np.ones(len(idx), np.float32)
+    return idx, plane[xy[:, 1], xy[:, 0]].astype(np.float32) * np.float32(scale)
+
+
+def _roi(xs: np.ndarray, ys: np.ndarray, margin: int, shape: tuple[int, int]) -> tuple[int, int, int, int]:
+    """(y0, y1, x0, x1): the bounding box of the points grown by ``margin`` pixels, inside the frame."""
+    h, w = shape
+    return (max(0, int(ys.min()) - margin), min(h, int(ys.max()) + margin + 1),
+            max(0, int(xs.min()) - margin), min(w, int(xs.max()) + margin + 1))
+
+
+def _cone(start: np.ndarray, iters: int) -> np.ndarray:
+    """The chamfer (1, √2) cone of ``_cov_fast``: ``iters`` steps of max-propagation in 8-bit fixed point."""
     f = start
     k13, k31 = np.ones((1, 3), np.uint8), np.ones((3, 1), np.uint8)
     diag = round(math.sqrt(2) * _FAST_SCALE)
@@ -815,56 +1189,186 @@ def _cov_fast(on: np.ndarray, we: np.ndarray | None, w: float, binary: bool) -> 
                 dst = o[r0:h - 1 + r0, c0:wd - 1 + c0]
                 cv2.max(dst, s[r1:h - 1 + r1, c1:wd - 1 + c1], dst=dst)
         f = o
+    return f
+
+
+def _cov_fast(shape: tuple[int, int], xs: np.ndarray, ys: np.ndarray, we: np.ndarray | None, w: float,
+              binary: bool) -> _Coverage:
+    """Chamfer (1, √2) distance cone in uint8 fixed point: value = (w/2 + 0.5 - d) * 16.
+
+    Computed on the bounding box of the edge pixels grown by the cone's reach
+    (plus a margin), which gives the same values as the whole frame.
+    """
+    iters = max(0, math.ceil(w / 2 + 0.5) - 1) if w > 0 else 0
+    y0, y1, x0, x1 = _roi(xs, ys, iters + 3, shape)
+    start = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    if we is None:
+        start[ys - y0, xs - x0] = min(255, round((w / 2 + 0.5) * _FAST_SCALE))
+    else:
+        start[ys - y0, xs - x0] = np.clip(np.rint((we / 2 + 0.5) * _FAST_SCALE), 0, 255).astype(np.uint8)
+    f = _cone(start, iters)
     if binary:
-        return (f >= _FAST_SCALE // 2).astype(np.float32) * (f > 0)
-    return np.minimum(f, _FAST_SCALE).astype(np.float32) * np.float32(1.0 / _FAST_SCALE)
+        idx, val = _sparse_u8(f, shape[1], x0, y0, 1.0, binary_at=_FAST_SCALE // 2)
+    else:
+        f = cv2.min(f, _FAST_SCALE)
+        idx, val = _sparse_u8(f, shape[1], x0, y0, 1.0 / _FAST_SCALE)
+    return _Coverage(shape, idx, val)
 
 
-def _cov_exact(on: np.ndarray, we: np.ndarray | None, w: float) -> np.ndarray:
-    src = np.where(on, 0, 255).astype(np.uint8)
+def _cov_exact(shape: tuple[int, int], xs: np.ndarray, ys: np.ndarray, we: np.ndarray | None, w: float,
+               binary: bool) -> _Coverage:
+    """``clip(w/2 + 0.5 - d, 0, 1)`` on OpenCV's distance transform.
+
+    Computed on the bounding box of the edge pixels grown by the line's
+    reach: every pixel outside it is farther than that from every edge pixel
+    (coverage 0), every pixel inside has its nearest edge pixel inside.
+    """
+    y0, y1, x0, x1 = _roi(xs, ys, math.ceil(w / 2 + 0.5) + 2, shape)
+    src = np.full((y1 - y0, x1 - x0), 255, np.uint8)
+    src[ys - y0, xs - x0] = 0
     if we is None:
         d = cv2.distanceTransform(src, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-        return np.clip(np.float32(w / 2.0 + 0.5) - d, 0.0, 1.0).astype(np.float32)
-    d, lab = cv2.distanceTransformWithLabels(src, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_PIXEL)
-    half = np.concatenate([[0.0], we / 2.0 + 0.5]).astype(np.float32)  # labels are 1.. in raster order
-    return np.clip(half[lab] - d, 0.0, 1.0).astype(np.float32)
+        cov = np.clip(np.float32(w / 2.0 + 0.5) - d, 0.0, 1.0).astype(np.float32)
+    else:
+        d, lab = cv2.distanceTransformWithLabels(src, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_PIXEL)
+        half = np.concatenate([[0.0], we / 2.0 + 0.5]).astype(np.float32)  # labels are 1.. in raster order
+        cov = np.clip(half[lab] - d, 0.0, 1.0).astype(np.float32)
+    if binary:
+        pts = cv2.findNonZero(cv2.compare(cov, 0.5, cv2.CMP_GE))
+    else:
+        pts = cv2.findNonZero(cv2.compare(cov, 0.0, cv2.CMP_GT))
+    if pts is None:
+        return _Coverage(shape)
+    xy = pts.reshape(-1, 2)
+    idx = (xy[:, 1].astype(np.int64) + y0) * shape[1] + (xy[:, 0] + x0)
+    val = np.ones(len(idx), np.float32) if binary else cov[xy[:, 1], xy[:, 0]]
+    return _Coverage(shape, idx, val)
 
 
-def _cov_smooth(on: np.ndarray, wmap: np.ndarray | None, w: float, sigma: float) -> np.ndarray:
-    from .strokes import smooth_chain, trace_line_chains
+_SMOOTH_SS = 4  # supersampling of the smooth mode
+_SMOOTH_SHIFT = 2  # fractional bits of its polyline coordinates
+_SMOOTH_TILE = 32  # output pixels per side of the tiles it downsamples
 
-    ss = 4
-    h, wd = on.shape
-    canvas = np.zeros((h * ss, wd * ss), np.uint8)
-    shift = 2
+
+def _cov_smooth(on8: np.ndarray, idx: np.ndarray, widths: _Widths, w: float, sigma: float) -> _Coverage:
+    """Traced, smoothed chains drawn as round-capped polylines at 4x4 supersampling, box-filtered down.
+
+    Only the bounding box of the drawing is rasterised, and only the tiles
+    the lines reach are downsampled (the 4x4 box filter of each output pixel
+    depends on its own 16 samples only, so this is the frame's result). A
+    run of segments of one thickness is one polyline: OpenCV caps every
+    segment end with the same disc, so the pixels are those of the separate
+    segments.
+    """
+    from .strokes import _trace_u8, smooth_chain
+
+    ss, shift = _SMOOTH_SS, _SMOOTH_SHIFT
+    h, wd = on8.shape
     fx = ss * (1 << shift)
-    chains = trace_line_chains(on, min_points=1)
-    buckets: dict[int, list[np.ndarray]] = {}
-    for ch in chains:
+    chains = _trace_u8(on8, 1, idx)
+    if widths.const is None:
+        pix = np.rint(np.concatenate([ch.points for ch in chains])).astype(np.int64)
+        thick_all = np.rint(widths.chain(pix[:, 1] * wd + pix[:, 0]) * ss).astype(int)
+        ends = np.cumsum([len(ch.points) for ch in chains])
+        thicks = np.split(thick_all, ends[:-1])
+    else:
+        t0 = max(1, round(w * ss))
+        thicks = [np.full(len(ch.points), t0) for ch in chains]
+    runs: dict[int, list[np.ndarray]] = {}
+    dots: list[tuple[int, int, int]] = []
+    drawn: list[np.ndarray] = []  # every vertex drawn, (x, y) fixed point
+    tmax = 0
+    seg_max = 0.0
+    for ch, thick in zip(chains, thicks):
         pts = smooth_chain(ch.points, sigma=sigma, closed=ch.closed) if len(ch.points) > 2 else ch.points
-        if wmap is None:
-            thick = np.full(len(pts), max(1, round(w * ss)))
-        else:
-            pix = np.rint(ch.points).astype(np.int64)
-            thick = np.rint(np.nan_to_num(wmap[pix[:, 1], pix[:, 0]]) * ss).astype(int)
         q = np.rint((pts + 0.5) * fx - (1 << shift) * 0.5).astype(np.int32)
         if len(q) == 1:
             r = int(thick[0]) * (1 << shift) // 2
             if r > 0:
-                cv2.circle(canvas, (int(q[0, 0]), int(q[0, 1])), r, 255, -1, cv2.LINE_8, shift)
+                dots.append((int(q[0, 0]), int(q[0, 1]), r))
+                drawn.append(q)
+                tmax = max(tmax, int(thick[0]))
             continue
-        seg = np.stack([q[:-1], q[1:]], axis=1)
         tseg = thick[:-1]
         if ch.closed and len(q) > 2:
-            seg = np.concatenate([seg, np.stack([q[-1:], q[:1]], axis=1)])
+            q = np.concatenate([q, q[:1]])
             tseg = np.concatenate([tseg, thick[-1:]])
-        for t in np.unique(tseg[tseg > 0]):
-            buckets.setdefault(int(t), []).extend(list(seg[tseg == t].reshape(-1, 2, 1, 2)))
-    for t, segs in buckets.items():
-        # many short polylines in one call; thick lines get round caps
-        cv2.polylines(canvas, segs, False, 255, int(t), cv2.LINE_8, shift)
-    cov = cv2.resize(canvas, (wd, h), interpolation=cv2.INTER_AREA)
-    return cov.astype(np.float32) * np.float32(1.0 / 255.0)
+        bounds = np.concatenate([[0], np.flatnonzero(np.diff(tseg)) + 1, [len(tseg)]]).tolist()
+        used = False
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            t = int(tseg[a])
+            if t > 0:
+                runs.setdefault(t, []).append(np.ascontiguousarray(q[a:b + 1]))
+                tmax = max(tmax, t)
+                used = True
+        if used:
+            drawn.append(q)
+            seg_max = max(seg_max, float(np.abs(np.diff(q, axis=0)).max()))
+    if not drawn:
+        return _Coverage(on8.shape)
+    allq = np.concatenate(drawn)
+    reach = tmax // 2 + 4  # canvas pixels a line or cap can reach beyond its vertices (plus rounding)
+    lo = (allq.min(axis=0) >> shift) - reach
+    hi = (allq.max(axis=0) >> shift) + reach
+    x0, y0 = max(0, int(lo[0]) // ss - 1), max(0, int(lo[1]) // ss - 1)
+    x1, y1 = min(wd, int(hi[0]) // ss + 2), min(h, int(hi[1]) // ss + 2)
+    if x1 <= x0 or y1 <= y0:
+        return _Coverage(on8.shape)
+    rw, rh = x1 - x0, y1 - y0
+    off = np.array([x0 * fx, y0 * fx], np.int32)
+    tile = _SMOOTH_TILE
+    # output pixels a drawn pixel can lie from the nearest vertex: half a segment, half a line, rounding
+    margin = seg_max / (2 * fx) + (tmax / 2 + 2) / ss + 1
+    nty, ntx = -(-rh // tile), -(-rw // tile)
+    if margin <= tile and nty * ntx > 1:
+        p = (allq - off).astype(np.float64) / fx  # output pixels within the box
+        active = np.zeros((nty, ntx), bool)
+        for dy in (-margin, margin):
+            ty = np.clip(np.floor((p[:, 1] + dy) / tile), 0, nty - 1).astype(np.int64)
+            for dx in (-margin, margin):
+                tx = np.clip(np.floor((p[:, 0] + dx) / tile), 0, ntx - 1).astype(np.int64)
+                active[ty, tx] = True
+    else:
+        active = np.ones((nty, ntx), bool)
+    blocks = []  # (r0, r1, c0, c1) output pixels: the runs of active tiles of each tile row
+    for ty in np.flatnonzero(active.any(axis=1)).tolist():
+        row = np.concatenate([[False], active[ty], [False]])
+        cuts = np.flatnonzero(row[1:] != row[:-1])  # starts and ends of the runs
+        r0, r1 = ty * tile, min(rh, ty * tile + tile)
+        blocks += [(r0, r1, a * tile, min(rw, b * tile)) for a, b in zip(cuts[0::2].tolist(), cuts[1::2].tolist())]
+    # Every drawn pixel lies in a block: only those are cleared, drawn and read (the rest stays unset).
+    canvas = np.empty((rh * ss, rw * ss), np.uint8)
+    for r0, r1, c0, c1 in blocks:
+        canvas[r0 * ss:r1 * ss, c0 * ss:c1 * ss] = 0
+    for t, polys in runs.items():
+        cv2.polylines(canvas, [(poly - off).reshape(-1, 1, 2) for poly in polys], False, 255, t, cv2.LINE_8, shift)
+    for cx, cy, r in dots:
+        cv2.circle(canvas, (cx - int(off[0]), cy - int(off[1])), r, 255, -1, cv2.LINE_8, shift)
+    out = np.zeros((rh, rw), np.uint8)
+    for r0, r1, c0, c1 in blocks:
+        out[r0:r1, c0:c1] = cv2.resize(canvas[r0 * ss:r1 * ss, c0 * ss:c1 * ss], (c1 - c0, r1 - r0),
+                                       interpolation=cv2.INTER_AREA)
+    idx, val = _sparse_u8(out, wd, x0, y0, 1.0 / 255.0)
+    return _Coverage(on8.shape, idx, val)
+
+
+def _coverage(on8: np.ndarray, widths: _Widths, aa: str, smoothing: float = 1.0) -> _Coverage:
+    """:func:`line_coverage` of a uint8 mask (non-zero: edge pixel; more than ``_TINY`` pixels), sparse."""
+    h, w = on8.shape
+    pts = cv2.findNonZero(on8)
+    if pts is None:
+        return _Coverage(on8.shape)
+    xy = pts.reshape(-1, 2)
+    xs, ys = xy[:, 0], xy[:, 1]
+    idx = ys.astype(np.int64) * w + xs
+    we, wmax = widths.edge(idx)
+    if wmax == 0:
+        return _Coverage(on8.shape)
+    if aa in ("none", "fast") and wmax / 2 + 0.5 <= _FAST_MAX_RADIUS:
+        return _cov_fast(on8.shape, xs, ys, we, wmax, binary=aa == "none")
+    if aa == "smooth":
+        return _cov_smooth(on8, idx, widths, wmax, smoothing)
+    return _cov_exact(on8.shape, xs, ys, we, wmax, binary=aa == "none")
 
 
 def line_coverage(edges: np.ndarray, *, width: float | np.ndarray = 1.0, aa: str = "fast",
@@ -920,16 +1424,8 @@ def line_coverage(edges: np.ndarray, *, width: float | np.ndarray = 1.0, aa: str
         big = np.pad(np.asarray(edges, np.float32), pad)
         wbig = width if np.ndim(width) == 0 else np.pad(np.asarray(width, np.float32), pad)
         return line_coverage(big, width=wbig, aa=aa, smoothing=smoothing)[pad:-pad, pad:-pad].copy()
-    on = np.nan_to_num(np.asarray(edges, np.float32), nan=0.0) >= 0.5
-    we, wmax = _edge_widths(on, width)
-    if wmax == 0 or not on.any():
-        return np.zeros(edges.shape, np.float32)
-    if aa in ("none", "fast") and wmax / 2 + 0.5 <= _FAST_MAX_RADIUS:
-        return _cov_fast(on, we, wmax, binary=aa == "none")
-    if aa == "smooth":
-        return _cov_smooth(on, None if we is None else np.asarray(width, np.float32), wmax, smoothing)
-    cov = _cov_exact(on, we, wmax)
-    return (cov >= 0.5).astype(np.float32) if aa == "none" else cov
+    on8 = _mask(edges).view(np.uint8)
+    return _coverage(on8, _Widths.of(width, on8.shape), aa, smoothing).dense()
 
 
 def draw_lines(rgba: np.ndarray, coverage: np.ndarray, *, color=(0.0, 0.0, 0.0, 1.0)) -> np.ndarray:

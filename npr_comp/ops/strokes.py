@@ -138,9 +138,19 @@ def trace_line_chains(mask: np.ndarray, *, min_points: int = 2, thin: bool = Fal
     mask = _check_2d("mask", mask)
     if min_points < 1:
         raise ParamError(f"min_points must be >= 1, got {min_points}")
-    on = (np.nan_to_num(np.asarray(mask, np.float32), nan=0.0) >= 0.5).astype(np.uint8)
+    with np.errstate(invalid="ignore"):
+        on = (np.asarray(mask, np.float32) >= np.float32(0.5)).view(np.uint8)  # NaN: not a line pixel
     if thin and on.any():
         on = (cv2.ximgproc.thinning(on * 255) > 0).astype(np.uint8)
+    return _trace_u8(on, min_points)
+
+
+def _trace_u8(on: np.ndarray, min_points: int, on_idx: np.ndarray | None = None) -> list[LineChain]:
+    """:func:`trace_line_chains` of a uint8 mask (non-zero: line pixel).
+
+    ``on_idx``: the flat indices of its line pixels in raster order, when the
+    caller has them (saves a scan for the one-point chains).
+    """
     h, w = on.shape
     contours, _ = cv2.findContours(on, cv2.RETR_LIST, cv2.CHAIN_APPROX_NONE)
     visited = np.zeros(h * w, bool)
@@ -171,7 +181,9 @@ def trace_line_chains(mask: np.ndarray, *, min_points: int = 2, thin: bool = Fal
         for a, b in runs:
             chains.append(LineChain(pts[a:b].astype(np.float64), False))
     if min_points == 1:  # pixels the border follower walks round (line crossings, blob interiors)
-        rest = np.flatnonzero(on.reshape(-1).astype(bool) & ~visited)
+        if on_idx is None:
+            on_idx = np.flatnonzero(on.reshape(-1))
+        rest = on_idx[~visited[on_idx]]
         for i in rest.tolist():
             chains.append(LineChain(np.array([[float(i % w), float(i // w)]]), False))
     return [c for c in chains if len(c.points) >= min_points]

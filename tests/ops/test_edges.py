@@ -411,3 +411,139 @@ def test_despeckle_drops_specks_keeps_lines():
     d = despeckle(e, min_pixels=6)
     assert not d[5:15, 5:15].any() and d[20].all()  # the step is marked on its near side, row 20
     assert np.array_equal(despeckle(e, min_pixels=0), e > 0)
+
+
+# --- the sparse / bounding-box line pipeline gives the frame's result ----------------------------
+def _smooth_reference(on: np.ndarray, width, sigma: float = 1.0) -> np.ndarray:
+    """The smooth mode drawn the plain way: a full 4x canvas, every segment its own polyline, one resize."""
+    import cv2
+
+    from npr_comp.ops.strokes import smooth_chain, trace_line_chains
+
+    ss, shift = 4, 2
+    h, w = on.shape
+    fx = ss * (1 << shift)
+    canvas = np.zeros((h * ss, w * ss), np.uint8)
+    for ch in trace_line_chains(on.astype(np.float32), min_points=1):
+        pts = smooth_chain(ch.points, sigma=sigma, closed=ch.closed) if len(ch.points) > 2 else ch.points
+        if np.ndim(width) == 0:
+            thick = np.full(len(pts), max(1, round(width * ss)))
+        else:
+            pix = np.rint(ch.points).astype(np.int64)
+            thick = np.rint(width[pix[:, 1], pix[:, 0]] * ss).astype(int)
+        q = np.rint((pts + 0.5) * fx - (1 << shift) * 0.5).astype(np.int32)
+        if len(q) == 1:
+            r = int(thick[0]) * (1 << shift) // 2
+            if r > 0:
+                cv2.circle(canvas, (int(q[0, 0]), int(q[0, 1])), r, 255, -1, cv2.LINE_8, shift)
+            continue
+        segs = list(zip(q[:-1], q[1:], thick[:-1]))
+        if ch.closed and len(q) > 2:
+            segs.append((q[-1], q[0], thick[-1]))
+        for a, b, t in segs:
+            if t > 0:
+                cv2.polylines(canvas, [np.stack([a, b]).reshape(-1, 1, 2)], False, 255, int(t), cv2.LINE_8, shift)
+    return cv2.resize(canvas, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32) * np.float32(1 / 255)
+
+
+def _random_lines(rng, h, w):
+    m = np.zeros((h, w), np.float32)
+    m[rng.random((h, w)) < 0.003] = 1  # specks and one-pixel chains
+    yy, xx = np.mgrid[:h, :w]
+    ring = np.abs(np.hypot(yy - h * 0.4, xx - w * 0.55) - min(h, w) / 4) < 0.6
+    m[ring] = 1
+    m[h // 2, 3:w - 3] = 1
+    m[:, 0] = 1  # on the frame border
+    return m
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_smooth_tiles_and_merged_polylines_match_the_full_canvas(seed):
+    rng = np.random.default_rng(seed)
+    h, w = [(150, 230), (97, 301), (260, 140)][seed]
+    m = _random_lines(rng, h, w)
+    for width in (1.0, 2.5, 7.0, 90.0):  # 90: wider than a tile, the whole box is downsampled
+        assert np.array_equal(line_coverage(m, width=width, aa="smooth"), _smooth_reference(m, width))
+    wmap = rng.uniform(0.2, 9.0, (h, w)).astype(np.float32)
+    assert np.array_equal(line_coverage(m, width=wmap, aa="smooth"), _smooth_reference(m, wmap))
+    assert np.array_equal(line_coverage(m, width=3.0, aa="smooth", smoothing=4.0), _smooth_reference(m, 3.0, 4.0))
+    c = np.zeros((120, 160), np.float32)  # one short line in the middle: the drawing box is much smaller
+    c[60:66, 70:76] = np.eye(6)
+    c[40, 100] = 1
+    for width in (1.5, 30.0, 90.0):
+        assert np.array_equal(line_coverage(c, width=width, aa="smooth"), _smooth_reference(c, width))
+
+
+@pytest.mark.parametrize("aa", AA_MODES)
+def test_coverage_does_not_depend_on_the_frame_around_the_lines(aa):
+    """The modes work on the bounding box of the lines: a bigger frame gives the same pixels."""
+    rng = np.random.default_rng(5)
+    m = _random_lines(rng, 80, 120)
+    m[:, 0] = 0
+    wmap = rng.uniform(0.5, 8.0, m.shape).astype(np.float32)
+    pad = ((41, 17), (9, 63))
+    for width in (2.0, wmap, 40.0):
+        wbig = width if np.ndim(width) == 0 else np.pad(width, pad)
+        small = line_coverage(m, width=width, aa=aa)
+        big = line_coverage(np.pad(m, pad), width=wbig, aa=aa)
+        assert np.array_equal(big[41:-17, 9:-63], small)
+
+
+def test_despeckle_matches_connected_components():
+    import cv2
+
+    from npr_comp.ops.edges import despeckle
+
+    rng = np.random.default_rng(3)
+    for h, w, dens in [(60, 90, 0.05), (3, 200, 0.3), (120, 2, 0.4), (40, 40, 0.6), (5, 5, 0.5), (200, 150, 0.01)]:
+        e = (rng.random((h, w)) < dens).astype(np.float32)
+        for k in (2, 3, 6, 40):
+            on = np.pad((e > 0).astype(np.uint8), ((0, 0), (0, 6)))
+            n, lab, stats, _ = cv2.connectedComponentsWithStats(on, connectivity=8)
+            keep = stats[:, cv2.CC_STAT_AREA] >= k
+            keep[0] = False
+            assert np.array_equal(despeckle(e, min_pixels=k), keep[lab][:, :w])
+
+
+def test_depth_steps_are_depth_edges_and_far_side():
+    from npr_comp.ops.edges import _depth_steps8
+
+    rng = np.random.default_rng(4)
+    z = rng.uniform(1.0, 1.3, (70, 90)).astype(np.float32)
+    z[rng.random(z.shape) < 0.2] = np.inf
+    z[:5] = np.inf
+    zmax = float(z[np.isfinite(z)].max())
+    for t in (0.01, 0.05, 0.2):
+        near, far = _depth_steps8(z, t)
+        assert np.array_equal(near > 0, depth_edges(z, threshold=t, background="inf") > 0)
+        assert np.array_equal(far > 0, far_side(z, threshold=t, background="inf"))
+        near2, far2 = _depth_steps8(z, t, zmax)  # background as the largest float32
+        assert np.array_equal(near2, near) and np.array_equal(far2, far)
+
+
+def test_id_edge_split_matches_id_edges_and_background():
+    from npr_comp.ops.edges import _background_adjacent, _id_edge_split
+
+    rng = np.random.default_rng(6)
+    h, w = 50, 70
+    z = rng.uniform(2.0, 4.0, (h, w)).astype(np.float32)
+    z[rng.random((h, w)) < 0.25] = np.inf
+    z[rng.random((h, w)) < 0.1] = 3.0  # ties: the id order decides
+    ids = (rng.integers(0, 4, (h, w)) + rng.uniform(-0.3, 0.3, (h, w))).astype(np.float32)
+    ids[rng.random((h, w)) < 0.05] = np.nan
+    ids[rng.random((h, w)) < 0.03] = np.inf
+    on, off = _id_edge_split(ids, z)
+    ide = id_edges(np.nan_to_num(ids, nan=0.0), depth=z, background="inf") > 0
+    bg = _background_adjacent(z)
+    got_on, got_off = np.zeros(h * w, bool), np.zeros(h * w, bool)
+    got_on[on], got_off[off] = True, True
+    assert np.array_equal(got_on.reshape(h, w), ide & bg)
+    assert np.array_equal(got_off.reshape(h, w), ide & ~bg)
+
+
+def test_silhouette_edges_with_all_normals_valid_and_view_vectors():
+    n = np.zeros((4, 5, 3), np.float32)
+    n[..., 2] = 1.0  # every normal valid and unit length
+    v = np.zeros((4, 5, 3), np.float32)
+    v[..., 0] = 1.0  # looking along x: every pixel on the band
+    assert silhouette_edges(n, v, threshold=0.2).all()
