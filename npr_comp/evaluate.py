@@ -42,6 +42,7 @@ from . import registry as reg
 from .errors import GraphError, NodeError, NprError
 from .graph import Graph, _ref_node
 from .image import ROLES, Image
+from .parallel import main_not_reimported
 
 __all__ = ["Plan", "NodeEvent", "Evaluator", "RunReport", "run_frames", "evaluate"]
 
@@ -527,7 +528,8 @@ def run_frames(
         init = (graph.to_dict(), src, outs, threads, logging.getLogger("npr_comp").level)
         done = 0
         with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_worker_init, initargs=init) as pool:
-            futs = [pool.submit(_worker_frame, f) for f in frames]
+            with main_not_reimported():  # workers start here; they need only npr_comp, not the caller's script
+                futs = [pool.submit(_worker_frame, f) for f in frames]
             try:
                 for fut in as_completed(futs):
                     f, err, secs = fut.result()

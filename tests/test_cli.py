@@ -244,3 +244,14 @@ def test_read_camera_knobs_override_the_header(tmp_path, seq):
     cam = out.meta.camera
     np.testing.assert_allclose(cam.world_to_camera @ [0, 0, 0, 1], [0, 0, -10, 1], atol=1e-9)
     assert cam.far == 50.0 and abs(cam.yfov - np.radians(30)) < 1e-9
+
+
+def test_parallel_run_from_an_unguarded_script(tmp_path, seq):
+    """A plain script (no ``if __name__ == "__main__"``) can run frames in parallel."""
+    script = tmp_path / "plain.py"
+    g = outline_graph(tmp_path, seq, out=str(tmp_path / "p" / "o.####.exr"))
+    script.write_text(f"import npr_comp\nrep = npr_comp.run_graph({str(g)!r}, '1-4', jobs=2)\nprint('frames', len(rep.frames))\n")
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "frames 4" in r.stdout
+    assert len(list((tmp_path / "p").iterdir())) == 4

@@ -721,13 +721,16 @@ def render_sequence(scene: "Scene | str | Path", output: str, frames: Iterable[i
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
+    from ..parallel import main_not_reimported
+
     cpus = os.cpu_count() or 1
     src = str(sc.source.resolve()) if sc.source is not None else None
     init = (src, None if src else sc.doc, str(sc.base_dir), options, max(1, cpus // jobs))
     done = 0
     with ProcessPoolExecutor(max_workers=min(jobs, total), mp_context=mp.get_context("spawn"),
                              initializer=_worker_init, initargs=init) as pool:
-        futs = [pool.submit(_worker_frame, f, p) for f, p in zip(frames, paths)]
+        with main_not_reimported():  # workers need only npr_comp, not the caller's script
+            futs = [pool.submit(_worker_frame, f, p) for f, p in zip(frames, paths)]
         try:
             for fut in as_completed(futs):
                 f, t, err = fut.result()
