@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from npr_comp.camera import camera_attributes
-from npr_comp.errors import NodeError
+from npr_comp.errors import GraphError, NodeError
 from npr_comp.evaluate import Evaluator
 from npr_comp.graph import Graph, load_graph
 from npr_comp.io.exr import write_exr
@@ -188,8 +188,8 @@ def test_brown_ink_and_output_range(spheres):
 
 
 def test_bad_knobs_name_the_node(spheres):
-    with pytest.raises(NodeError, match="lights_by_id"):
-        Evaluator(graph(spheres, ink={"lights_by_id": {"x": [0, 0, 1]}})).evaluate(frame=1)
+    with pytest.raises(GraphError, match=r"nodes\.ink\.params\.lights_by_id"):  # caught at validation now
+        graph(spheres, ink={"lights_by_id": {"x": [0, 0, 1]}})
     with pytest.raises(NodeError, match="one value more"):
         Evaluator(graph(spheres, ink={"light": [0, 0, 1], "levels": [1.0, 0.5]})).evaluate(frame=1)
 
@@ -205,3 +205,33 @@ def test_shipped_graph_runs_on_a_sphere_sequence(spheres, tmp_path):
     assert ev.computed["paper"] == 1
     img = read_image(tmp_path / "o.0002.png")
     assert img.shape[:2] == (60, 100) and img.std() > 0.02
+
+
+def test_light_knobs_are_checked_at_validation(spheres):
+    for ink, msg in (({"light": [0, 0, 0]}, "light"), ({"light": [1, 0]}, "light"),
+                     ({"light": [float("nan"), 0, 1]}, "light"),
+                     ({"lights_by_id": {"1": [0, 0, 0]}}, "lights_by_id.1"),
+                     ({"lights_by_id": {"1": [0, 1]}}, "lights_by_id.1"),
+                     ({"lights_by_id": [1, 2]}, "lights_by_id")):
+        with pytest.raises(GraphError, match=msg):
+            graph(spheres, ink=ink)
+    graph(spheres, ink={"light": [], "lights_by_id": {"1": [0, 1, 0]}})
+
+
+def test_lower_knob_keeps_flipped_normals_paper(tmp_path):
+    """Eq 22's lower bound: an AOV whose normals point away (V·N < 0) gets no V·N ink (lower -1: all ink)."""
+    planes, cam = sphere_scene(40, 64)
+    attrs = dict(camera_attributes(cam))
+    attrs["npr:normalSpace"] = "camera"
+    flipped = dict(planes)
+    for c in ("N.X", "N.Y", "N.Z"):
+        flipped[c] = -planes[c]
+    write_exr(tmp_path / "flipped.exr", flipped, pixel_type="float", attributes=attrs)
+    knobs = {"light": [0, 0, 1], "boundary": "none", "layers": True, "bleed": 0.0, "max_line_width": 0.0}
+    sphere = planes["id"] == 1
+    out = Evaluator(graph(str(tmp_path / "flipped.exr"), ink=knobs)).evaluate()["ink"]
+    assert (out["ink.lines"][sphere] > 0.99).all()
+    old = Evaluator(graph(str(tmp_path / "flipped.exr"), ink={**knobs, "lower": -1.0})).evaluate()["ink"]
+    assert (old["ink.lines"][sphere] < 0.5).mean() > 0.9  # without the bound: inked nearly all over
+    with pytest.raises(NodeError, match="lower"):
+        Evaluator(graph(str(tmp_path / "flipped.exr"), ink={**knobs, "threshold": 0.2, "lower": 0.3})).evaluate()

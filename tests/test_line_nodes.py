@@ -424,3 +424,173 @@ def test_outline_repeated_calls_and_sizes_give_the_same_result():
     for aa in ("fast", "smooth"):
         run("Outline", b, aa=aa, width=6.0)
         assert np.array_equal(run("Outline", a, aa=aa, width=3.0, reduction_min=0.5)["lines"], first[aa])
+
+
+# --- review fixes ------------------------------------------------------------------------------------
+EXAMPLE = str(ROOT / "example_aovs" / "shot.####.exr")
+
+
+@pytest.mark.parametrize("knobs", [
+    {},
+    {"width": 2.5, "inner_scale": 0.5, "aa": "smooth", "reduction_min": 0.5, "reduction_start": 6.0,
+     "reduction_end": 21.0, "min_pixels": 6},
+    {"aa": "exact", "inner_color": [1, 0, 0, 1], "reduction_min": 0.3, "use_vn": True, "vn_threshold": 0.2},
+    {"operator": "sobel", "use_color": True, "lines": "outer"},
+    {"operator": "laplacian", "aa": "none", "width": 3, "reduction_min": 0.5},
+])
+def test_outline_node_is_a_thin_wrapper_over_the_op(knobs):
+    """Same pixels as npr_comp.outline / outline_coverage on the Read's AOVs (the library call a user makes)."""
+    from npr_comp.api import outline as outline_op, outline_coverage
+    from npr_comp.io.aovs import read_aovs
+
+    for frame in (1, 4):
+        img = read_aovs(EXAMPLE, frame)
+        args = dict(depth=img["Z"], normals=[img["N.X"], img["N.Y"], img["N.Z"]], ids=img["id"])
+        if knobs.get("use_vn"):
+            from npr_comp.camera import view_vectors
+
+            args["view"] = view_vectors(img.shape, img.meta.camera)
+        out = run("Outline", img, **knobs)
+        rgba, cov = outline_op([img[c] for c in "RGBA"], **args, **knobs, return_coverage=True)
+        assert np.array_equal(np.stack([out[c] for c in "RGBA"], -1), rgba)
+        assert np.array_equal(out["lines"], cov)
+        measured = run("Outline", img, **knobs, draw=False)
+        assert "R" in measured and np.array_equal(measured["R"], img["R"])  # not drawn
+        assert np.array_equal(measured["lines"], outline_coverage(rgb=np.dstack([img["R"], img["G"], img["B"]]),
+                                                                  **args, **knobs))
+
+
+def test_outline_graph_widths_do_not_follow_each_frames_depth_range(tmp_path):
+    """graphs/outline.json fixes the reduction depths: a still object's lines stay put while another moves."""
+    doc = json.loads((ROOT / "graphs" / "outline.json").read_text())
+    knobs = doc["nodes"]["outline"]["params"]
+    assert 0 < knobs["reduction_start"] < knobs["reduction_end"] and knobs["reduction_min"] < 1
+    from npr_comp.io.aovs import read_aovs
+    from npr_comp.nodes._common import get_depth
+
+    for f in range(1, 5):  # example_aovs' depth range lies within the reduction depths (±1)
+        z = get_depth(read_aovs(EXAMPLE, f, roles=["depth"]))
+        fin = z[np.isfinite(z)]
+        assert knobs["reduction_start"] - 1 <= fin.min() and fin.max() <= knobs["reduction_end"] + 1
+
+    def frame(near: float) -> Image:
+        img = synthetic()  # an object at depth 2 ...
+        z = img["Z"].copy()
+        z[32:38, 5:15] = near  # ... a second one that moves nearer ...
+        z[0:2, :] = 5.0  # ... and a far wall
+        ids = np.where(np.isfinite(z), 1.0, 0.0).astype(np.float32)
+        ids[32:38, 5:15] = 2.0
+        ids[0:2, :] = 3.0
+        return img.with_channels({"Z": z, "id": ids})
+
+    still = np.s_[6:31, 5:55]
+    per_frame = [run("Outline", frame(zn), reduction_min=0.5)["lines"][still] for zn in (1.8, 1.0)]
+    assert not np.array_equal(*per_frame)  # 0/0: each frame's own range, the still object's widths change
+    fixed = [run("Outline", frame(zn), reduction_min=0.5, reduction_start=0.5, reduction_end=4.0)["lines"][still]
+             for zn in (1.8, 1.0)]
+    assert np.array_equal(*fixed)
+
+
+def test_silhouette_lower_knobs_flipped_normals():
+    img = synthetic()
+    flipped = img.with_channels({"N.Z": np.where(img["N.Z"] > 0, -1.0, 0.0).astype(np.float32)})
+    assert run("SilhouetteEdges", flipped)["edges.vn"][10:30, 10:30].max() == 0  # V·N = -1: not silhouette
+    assert run("SilhouetteEdges", flipped, lower=-1.0)["edges.vn"][10:30, 10:30].min() == 1
+    a = run("Outline", flipped, use_depth=False, use_normal=False, use_id=False, use_color=True, use_vn=True,
+            vn_threshold=0.2)["lines"]
+    b = run("Outline", flipped, use_depth=False, use_normal=False, use_id=False, use_color=True, use_vn=True,
+            vn_threshold=0.2, vn_lower=-1.0)["lines"]
+    assert a[12:28, 12:28].max() == 0 and b[12:28, 12:28].min() == 1
+    from npr_comp.errors import ParamError
+
+    with pytest.raises(ParamError, match="lower"):
+        run("SilhouetteEdges", img, threshold=0.1, lower=0.2)
+
+
+# --- Pencil: missing / world-space normals, eq 17 ----------------------------------------------------
+def _no_normals(img: Image) -> Image:
+    keep = {c: img[c] for c in ("R", "G", "B", "A", "Z", "id")}
+    return Image(keep, ImageMeta(roles={"beauty": ("R", "G", "B", "A"), "depth": ("Z",), "id": ("id",)}))
+
+
+def test_pencil_without_normals_falls_back_to_luminance(caplog):
+    import logging
+
+    img = _no_normals(synthetic())
+    with caplog.at_level(logging.WARNING, logger="npr_comp"):
+        out = run("Pencil", img, channel="pencil.tone")  # tone=diffuse, direction=curvature by default
+    text = " ".join(r.getMessage() for r in caplog.records)
+    assert "luminance" in text and "screen angle" in text
+    lum = run("Pencil", img, tone="luminance", direction="screen", channel="pencil.tone")
+    assert np.array_equal(out["pencil.tone"], lum["pencil.tone"])
+    from npr_comp.errors import ChannelError
+
+    bare = Image({"Z": img["Z"]}, ImageMeta(roles={"depth": ("Z",)}))
+    with pytest.raises(ChannelError, match="normal") as e:
+        run("Pencil", bare)
+    assert "Z" in str(e.value)  # lists the channels the image has
+
+
+def test_pencil_on_a_plain_rgb_exr(shared_data):
+    from npr_comp.io.exr import read_exr
+
+    planes = read_exr(str(shared_data / "TestImages" / "BrightRingsNanInf.exr"))
+    img = Image({c: planes[c] for c in ("R", "G", "B")}, ImageMeta(roles={"beauty": ("R", "G", "B")}))
+    out = run("Pencil", img)  # was: TypeError 'NoneType' object is not subscriptable
+    assert np.isfinite(out["R"]).all()
+
+
+def test_pencil_on_blender_world_normals_without_camera(tmp_path, capsys):
+    """N·L in the normals' space (a world light), form-following directions fall back to the screen angle."""
+    g = ROOT / "graphs" / "pencil.json"
+    out = tmp_path / "p.####.png"
+    argv = ["run", str(g), "--input", str(BLENDER), "--output", str(out), "--frames", "1-2", "-q"]
+    assert main(argv + ["--set", "pencil.light_space=world", "--set", "pencil.light_direction=[-0.709,-0.497,0.5]"]) == 0
+    png = read_image(str(tmp_path / "p.0001.png"))
+    assert png.shape == (90, 160, 4) and np.isfinite(png).all() and png[..., :3].std() > 0.02
+    capsys.readouterr()
+    assert main(argv) == 1  # no world light: one line naming the knobs to set
+    err = capsys.readouterr().err
+    assert "light_space=world" in err and "light_direction" in err
+    img = evaluate({"read": {"op": "Read", "params": {"file": str(BLENDER)}},
+                    "p": {"op": "Pencil", "inputs": {"image": "read"},
+                          "params": {"tone": "luminance", "direction": "screen", "channel": "t"}}}, "p")
+    assert np.isfinite(img["t"]).all()  # needed no normals in camera space at all
+    lit = evaluate({"read": {"op": "Read", "params": {"file": str(BLENDER)}},
+                    "p": {"op": "Pencil", "inputs": {"image": "read"},
+                          "params": {"light_space": "world", "light_direction": [-0.709, -0.497, 0.5],
+                                     "shadows": False, "background_hatching": 1.0, "channel": "t"}}}, "p")
+    n = np.dstack([lit[c] for c in ("ViewLayer.Normal.X", "ViewLayer.Normal.Y", "ViewLayer.Normal.Z")])
+    ndl = n @ (np.array([-0.709, -0.497, 0.5]) / np.linalg.norm([-0.709, -0.497, 0.5]))
+    surf = np.linalg.norm(n, axis=-1) > 0.5
+    assert np.corrcoef(ndl[surf], lit["t"][surf])[0, 1] > 0.3  # lighter where N·L (world) is larger
+
+
+def test_pencil_eq17_literal_knob():
+    img = synthetic()
+    g = run("Pencil", img, light_direction=[0, 0, 1], channel="t")["t"]
+    lit = run("Pencil", img, light_direction=[0, 0, 1], channel="t", paper_interaction="literal")["t"]
+    bg = ~np.isfinite(img["Z"])
+    assert (g[bg] == 1.0).all()  # graphite (default): blank paper has no stroke, no interaction
+    assert lit[bg].min() < 0.99  # literal eq 17: the paper's relief and the stroke field show on blank paper
+    assert np.abs(lit - g)[~bg].max() > 0
+
+
+def test_line_and_pencil_knobs_are_checked_at_validation():
+    from npr_comp.errors import GraphError
+
+    def doc(op: str, params: dict) -> dict:
+        return {"version": 1, "nodes": {"r": {"op": "Read", "params": {"file": "x.####.exr"}},
+                                        "n": {"op": op, "inputs": {"image": "r"}, "params": params}},
+                "outputs": {"main": "n"}}
+
+    for op, params, msg in (("Outline", {"inner_color": "red"}, "inner_color"),
+                            ("Outline", {"inner_color": [1, 0]}, "inner_color"),
+                            ("Pencil", {"light_direction": [0, 0, 0]}, "light_direction"),
+                            ("Pencil", {"light_direction": [1, 0]}, "light_direction"),
+                            ("Pencil", {"paper_interaction": "none"}, "paper_interaction")):
+        with pytest.raises(GraphError, match=msg):
+            Graph.from_dict(doc(op, params))
+    Graph.from_dict(doc("Outline", {"inner_color": [1, 0, 0]}))
+    Graph.from_dict(doc("Outline", {"inner_color": None}))
+    Graph.from_dict(doc("Pencil", {"light_direction": []}))

@@ -19,7 +19,8 @@ from ..ops.depth import canonical_depth
 from ..ops.edges import depth_edges, draw_lines, line_coverage
 from ..registry import Context, Input, Param, node
 from ._common import foreground_ids, get_depth, get_ids, get_rgba, with_matte, with_rgba
-from .shading import finish, light_params, load_ramp, raw_normal_planes, resolve_light, surface_mask, view_space_normals
+from .shading import (check_ramp, finish, light_params, load_ramp, raw_normal_planes, resolve_light, surface_mask,
+                      view_space_normals)
 
 
 # ---------------------------------------------------------------------------
@@ -198,7 +199,7 @@ def _textures(ctx: Context, normal_texture: str, color_texture: str, size: int, 
         Param.path("normal_texture", "", doc="Packed N/d atlas (eq 26): square RGBA variations side by side; empty: procedural."),
         Param.path("color_texture", "", doc="Packed colour/coverage atlas (eq 27), same layout."),
         *light_params(),
-        Param.json("ramp", "three_tone", doc="The quantization q of eq 28 (JSON stops or a preset)."),
+        Param.json("ramp", "three_tone", doc="The quantization q of eq 28 (JSON stops or a preset).").with_check(check_ramp),
         Param.color("light_color", [0.85, 0.85, 0.85], doc="K_L."),
         Param.color("color", [1.0, 1.0, 1.0], doc="Tint of the puffs' diffuse colour C."),
         Param.color("ambient_top", [0.25, 0.27, 0.35], doc="K_a gradient colour at the top."),

@@ -26,6 +26,7 @@ from ..ops import ink as ops
 from ..ops.paper import PAPER_FITS, paper_fit, xuan_paper
 from ..registry import Context, Input, Param, node
 from ._common import RGBA, get_depth, get_normals, light_direction, lights_of, with_matte, with_rgba
+from .shading import check_light_direction
 
 #: Channel of XuanPaper's fibre density (InkWash's bleeding reads it).
 FIBRES = "paper.fibres"
@@ -198,6 +199,21 @@ def _vec(v: Any, where: str) -> list[float]:
     return [float(x) for x in v]
 
 
+def _check_lights_by_id(value: Any, label: str) -> Any:
+    """Knob validator of lights_by_id: null or an object {"id": [x, y, z]} of integer ids and light directions."""
+    if value is None:
+        return value
+    if not isinstance(value, Mapping):
+        raise ParamError(f'{label}: expected an object {{"id": [x, y, z]}}, got {json.dumps(value, default=str)}')
+    for k, v in value.items():
+        try:
+            int(k)
+        except (TypeError, ValueError):
+            raise ParamError(f"{label}: key {k!r} is not an integer object id") from None
+        check_light_direction(_vec(v, f"{label}.{k}"), f"{label}.{k}")
+    return value
+
+
 def _world_light(img: Image, name: str) -> list[float] | None:
     for l in lights_of(img):
         if name and l.get("name") != name:
@@ -275,11 +291,11 @@ _INK_DOC = "Ink tone: black or brown pine-soot ink, or custom (ink_color)."
     ],
     params=[
         Param.floats("light", [], doc="Direction towards the light (3 numbers) in light_space; [] = the header's "
-                                      "npr:lights (light_name, else the first)."),
+                                      "npr:lights (light_name, else the first).").with_check(check_light_direction),
         Param.choice("light_space", "camera", ["camera", "world"], doc="Space of light and lights_by_id."),
         Param.str("light_name", "", doc="Header light to use when light is []."),
         Param.json("lights_by_id", {}, doc='Per-object lights static relative to the object: {"id": [x, y, z]}; '
-                                           "other ids use light."),
+                                           "other ids use light.").with_check(_check_lights_by_id),
         Param.json("paper_ids", None, doc="Object ids left as bare paper (no interior ink, no V·N lines; boundary "
                                           "lines still apply): null = the header's npr:backgroundIds (a ground "
                                           "plane), [] = none."),
@@ -294,6 +310,9 @@ _INK_DOC = "Ink tone: black or brown pine-soot ink, or custom (ink_color)."
                      doc="auto: V·N when there are camera-space normals and a camera, else depth/id edges "
                          "(logged once); view_normal: always V·N (orthographic without a camera); edges: depth/id only."),
         Param.float("threshold", 0.3, min=0.0, max=1.0, unit="V·N", doc="Eq 22: V·N at or below it is silhouette."),
+        Param.float("lower", 0.0, min=-1.0, max=1.0, unit="V·N",
+                    doc="Eq 22's lower bound (0 <= V·N <= threshold): pixels below it, back-facing or flipped "
+                        "normals, are paper; -1: every V·N up to threshold is silhouette."),
         Param.float("line_softness", 0.05, min=0.0, max=1.0, unit="V·N",
                     doc="Width of the edge texture's ramp from ink to paper above threshold (0: a hard step)."),
         Param.float("line_tone", 0.0, min=0.0, max=1.0, doc="Value of the lines in the edge texture (0 = full ink)."),
@@ -326,11 +345,12 @@ _INK_DOC = "Ink tone: black or brown pine-soot ink, or custom (ink_color)."
     ],
     produces=("beauty",),
     category="ink",
-    version=1,
+    version=2,
 )
 def ink_wash(ctx: Context, image: Image, paper: Image | None, *, light: list[float], light_space: str,
              light_name: str, lights_by_id: Any, paper_ids: Any, thresholds: list[float], levels: list[float], texture_size: int,
-             shade_blur: float, silhouettes: str, threshold: float, line_softness: float, line_tone: float,
+             shade_blur: float, silhouettes: str, threshold: float, lower: float, line_softness: float,
+             line_tone: float,
              antialias: bool, max_line_width: float, boundary: str, depth_threshold: float, line_width: float, box: int,
              line_blur: float, line_strength: float, bleed: float, bleed_radius: float, bleed_fibres: float,
              ink: str, ink_color: list[float], paper_tint: list[float], paper_fit: str, use_alpha: bool,
@@ -344,6 +364,8 @@ def ink_wash(ctx: Context, image: Image, paper: Image | None, *, light: list[flo
     × interior × paper, in black or brown ink; ink bleeding along the
     paper's fibres as an extension. Writes R,G,B,A (opaque).
     """
+    if not lower <= threshold:
+        raise ParamError(f"{ctx.node or 'InkWash'}.lower: {lower} must be at most threshold ({threshold})")
     shape = image.shape
     cam = image.meta.camera
     world_no_cam = image.meta.normal_space == "world" and (cam is None or cam.world_to_camera is None)
@@ -399,7 +421,8 @@ def ink_wash(ctx: Context, image: Image, paper: Image | None, *, light: list[flo
         normals, main, view=view, use_view_normal=use_vn, depth=depth, depth_background="inf", ids=line_ids,
         coverage=coverage, bare=bare, paper_terms=terms, out=rgba,
         fibres=fib, lights_by_id=per or None, thresholds=thresholds, levels=levels, texture_size=texture_size,
-        shade_blur=shade_blur, silhouette_threshold=threshold, line_tone=line_tone, line_softness=line_softness,
+        shade_blur=shade_blur, silhouette_threshold=threshold, silhouette_lower=lower, line_tone=line_tone,
+        line_softness=line_softness,
         antialias=antialias, max_line_width=max_line_width, view_gradient=view_grad, boundary=boundary, depth_threshold=depth_threshold, line_width=line_width, box=box,
         line_blur=line_blur, line_strength=line_strength, bleed=bleed, bleed_radius=bleed_radius,
         bleed_fibres=bleed_fibres, return_layers=True,

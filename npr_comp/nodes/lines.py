@@ -13,7 +13,6 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-import cv2
 import numpy as np
 
 from ..camera import view_vectors
@@ -30,6 +29,19 @@ _OPERATOR_DOC = ("Edge operator: neighbour (4-neighbour differences, exact, fast
 _AA_DOC = ("Anti-aliasing: none (binary), fast (chamfer distance, 1/16 px), exact (Euclidean distance transform), "
            "smooth (traced chains smoothed and drawn at 4x4 supersampling; no staircase).")
 _LINE_COLOR = [0.0, 0.0, 0.0, 1.0]
+_LOWER_DOC = ("Lower bound of V·N on the silhouette band (the seed's eq 22 band is 0 <= V·N <= threshold): pixels "
+              "below it, back-facing or flipped normals, are not silhouette; -1: every V·N up to the threshold.")
+
+
+def _check_lower(ctx: Context, lower: float, threshold: float, what: str) -> None:
+    if not lower < threshold:
+        raise ParamError(f"{ctx.node or 'node'}.{'lower' if what == 'threshold' else 'vn_lower'}: {lower} must be "
+                         f"below {what} ({threshold})")
+
+
+def _check_color_or_null(value: Any, label: str) -> Any:
+    """Validator of a nullable colour knob: null, a number or 3/4 numbers (normalised to RGBA)."""
+    return Param.color("c", [0, 0, 0, 1]).check(value, label)
 
 
 def _makes(*keys: str, beauty: bool = True):
@@ -85,48 +97,24 @@ def reduction_params() -> list[Param]:
 
 def _depth_range(img: Image) -> tuple[float, float] | None:
     """(nearest, farthest) finite depth of the frame (None: no surface), computed once per image."""
+    return img.memo("lines.depth_range", lambda: ops._finite_range(get_depth(img)))
 
-    def make() -> tuple[float, float] | None:
-        z = get_depth(img)  # canonical: finite or +inf
-        if z.size > ops._TINY:
-            fg = cv2.compare(z, math.inf, cv2.CMP_LT)
-            if cv2.countNonZero(fg) == 0:
-                return None
-            lo, hi = cv2.minMaxLoc(z, mask=fg)[:2]
-            return float(lo), float(hi)
-        fin = z[np.isfinite(z)]
-        return (float(fin.min()), float(fin.max())) if fin.size else None
 
-    return img.memo("lines.depth_range", make)
+def _warn_reduction(ctx: Context, img: Image, width: float, p: Mapping[str, Any]) -> None:
+    if p["reduction_min"] < 1.0 and width > 0 and not img.has_role("depth"):
+        ctx.warn_once("reduction", "width reduction needs a depth AOV; lines keep their width")
 
 
 def _width_spec(ctx: Context, img: Image, width: float, p: Mapping[str, Any]) -> float | ops._Widths:
     """A constant width, or the reduced widths of the depth (evaluated at the edge pixels only)."""
-    if p["reduction_min"] >= 1.0 or width <= 0:
+    _warn_reduction(ctx, img, width, p)
+    if p["reduction_min"] >= 1.0 or width <= 0 or not img.has_role("depth"):
         return width
-    if not img.has_role("depth"):
-        ctx.warn_once("reduction", "width reduction needs a depth AOV; lines keep their width")
-        return width
-    start, end = p["reduction_start"], p["reduction_end"]
-    if end <= start:
-        rng = _depth_range(img)
-        if rng is None:
-            return width
-        start, end = rng
-        if end <= start:
-            return width
-    return ops._Widths.reduced(get_depth(img), width, start=start, end=end, minimum=p["reduction_min"])
+    return ops._line_widths(get_depth(img), width, p["reduction_min"], p["reduction_start"], p["reduction_end"],
+                            ops._Lazy(lambda: _depth_range(img)))
 
 
-def _coverage(edges: np.ndarray, width: float | ops._Widths, aa: str) -> ops._Coverage:
-    """Sparse line coverage of a uint8 or bool mask with a width (constant or reduced)."""
-    on8 = edges.view(np.uint8) if edges.dtype == bool else edges
-    if on8.size <= ops._TINY:  # OpenCV reads tiny arrays as scalars: the op pads them
-        if isinstance(width, ops._Widths):
-            width = ops._reduce(width.z, *width.args)
-        return ops._Coverage.of(ops.line_coverage(on8 > 0, width=width, aa=aa))
-    spec = width if isinstance(width, ops._Widths) else ops._Widths.of(width, on8.shape)
-    return ops._coverage(on8, spec, aa)
+_coverage = ops._coverage_of  # sparse line coverage of a uint8 or bool mask, any size
 
 
 # ---------------------------------------------------------------------------
@@ -211,6 +199,7 @@ def color_edges(ctx: Context, aovs: Image, *, threshold: float, operator: str, c
     inputs=[Input("aovs", needs=("normal",), doc="Image with normals (and camera metadata for perspective views).")],
     params=[
         Param.float("threshold", 0.15, min=1e-4, max=1.0, doc="V·N at or below which a pixel is on the silhouette band (eq 22)."),
+        Param.float("lower", 0.0, min=-1.0, max=0.9999, doc=_LOWER_DOC),
         Param.float("softness", 0.5, min=0.0, max=1.0, doc="0: binary band; > 0: coverage fading out over this fraction of the threshold."),
         Param.float("yfov", 0.0, min=0.0, max=179.0, unit="deg",
                     doc="Vertical field of view when the image has no camera metadata (0: orthographic view vectors)."),
@@ -218,12 +207,15 @@ def color_edges(ctx: Context, aovs: Image, *, threshold: float, operator: str, c
     ],
     produces=_makes("channel", beauty=False),
     category="lines",
+    version=2,
 )
-def silhouette_edges(ctx: Context, aovs: Image, *, threshold: float, softness: float, yfov: float,
+def silhouette_edges(ctx: Context, aovs: Image, *, threshold: float, lower: float, softness: float, yfov: float,
                      channel: str) -> Image:
-    """V·N silhouettes (eq 21–22) with per-pixel view vectors from the camera or yfov."""
+    """V·N silhouettes (eq 21–22): lower <= V·N <= threshold, with per-pixel view vectors from the camera or yfov."""
+    _check_lower(ctx, lower, threshold, "threshold")
     n = get_normals(aovs)
-    return with_matte(aovs, channel, ops.silhouette_edges(n, _view(aovs, yfov), threshold=threshold, softness=softness))
+    return with_matte(aovs, channel, ops.silhouette_edges(n, _view(aovs, yfov), threshold=threshold,
+                                                          softness=softness, lower=lower))
 
 
 # ---------------------------------------------------------------------------
@@ -231,13 +223,14 @@ def silhouette_edges(ctx: Context, aovs: Image, *, threshold: float, softness: f
 # ---------------------------------------------------------------------------
 def detect_lines(ctx: Context, img: Image, *, operator: str = "neighbour", depth_threshold: float = 0.05,
                  normal_threshold: float = 40.0, use_depth: bool = True, use_normal: bool = True,
-                 use_id: bool = True, use_vn: bool = False, vn_threshold: float = 0.15, use_color: bool = False,
-                 color_threshold: float = 0.1, yfov: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+                 use_id: bool = True, use_vn: bool = False, vn_threshold: float = 0.15, vn_lower: float = 0.0,
+                 use_color: bool = False, color_threshold: float = 0.1,
+                 yfov: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """Outer (silhouette) and inner (crease/id/colour) edge masks, plus the V·N band coverage.
 
     Outer: depth discontinuities, id boundaries with the background, and the
     V·N band. Inner: creases, id boundaries between objects that are not
-    depth steps, colour edges.
+    depth steps, colour edges (as :func:`npr_comp.ops.edges.outline`).
 
     Raises
     ------
@@ -246,92 +239,69 @@ def detect_lines(ctx: Context, img: Image, *, operator: str = "neighbour", depth
     """
     outer, inner, vn = _detect8(ctx, img, operator=operator, depth_threshold=depth_threshold,
                                 normal_threshold=normal_threshold, use_depth=use_depth, use_normal=use_normal,
-                                use_id=use_id, use_vn=use_vn, vn_threshold=vn_threshold, use_color=use_color,
-                                color_threshold=color_threshold, yfov=yfov)
+                                use_id=use_id, use_vn=use_vn, vn_threshold=vn_threshold, vn_lower=vn_lower,
+                                use_color=use_color, color_threshold=color_threshold, yfov=yfov)
     return outer > 0, inner > 0, vn
 
 
-def _detect8(ctx: Context, img: Image, *, operator: str, depth_threshold: float, normal_threshold: float,
-             use_depth: bool, use_normal: bool, use_id: bool, use_vn: bool, vn_threshold: float, use_color: bool,
-             color_threshold: float, yfov: float) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """:func:`detect_lines` with 0/255 uint8 masks.
+def _aovs(ctx: Context, img: Image, use_vn: bool, yfov: float) -> dict[str, Any]:
+    """The image's AOVs in the conventions of :func:`npr_comp.ops.edges.outline` (no copies).
 
-    With the ``neighbour`` operator the depth steps are found once for the
-    depth edges and the far side that creases are kept off, and id edges are
-    decided only where the id changes (sparse), with their background test
-    at those pixels.
+    Depth: canonical (background +inf, under the Read's policy); normals: the
+    planes as stored (creases do not depend on their space); V·N: camera-space
+    normals and the view vectors, or off with a warning when world-space
+    normals cannot be brought into camera space.
     """
-    h, w = img.shape
-    fast = operator == "neighbour" and h * w > ops._TINY
-    outer = np.zeros((h, w), np.uint8)
-    inner = np.zeros((h, w), np.uint8)
-    vn = None
-    used = False
-    depth = get_depth(img) if img.has_role("depth") else None
-    far = None
-    zmax = None
-    if fast and depth is not None:
-        rng = _depth_range(img)
-        zmax = rng[1] if rng is not None else None
-    if use_depth and depth is not None:
-        if fast:
-            outer, far = ops._depth_steps8(depth, depth_threshold, zmax)
-        else:
-            outer[ops.depth_edges(depth, threshold=depth_threshold, operator=operator, background="inf",
-                                  perspective=_perspective(img)) > 0] = 255
-        used = True
-    if use_normal and img.has_role("normal"):
-        if fast:
-            e8 = ops._normal_edges8(_normal_planes(img), normal_threshold)[0]
-            if depth is not None:
-                if far is None:
-                    far = ops._depth_steps8(depth, depth_threshold, zmax)[1]
-                cv2.bitwise_and(e8, cv2.bitwise_not(far), dst=e8)
-            inner = e8
-        else:
-            e = ops.normal_edges(_normal_planes(img), threshold=normal_threshold, operator=operator)
-            if depth is not None:
-                e[ops.far_side(depth, threshold=depth_threshold, background="inf")] = 0.0
-            inner[e > 0] = 255
-        used = True
-    if use_id and img.has_role("id"):
-        if depth is not None and h * w > ops._TINY:
-            on_bg, off_bg = ops._id_edge_split(img.role_plane("id"), depth)
-            outer.reshape(-1)[on_bg] = 255
-            inner.reshape(-1)[off_bg] = 255
-        else:
-            ids = get_ids(img)
-            ide = ops.id_edges(ids, depth=depth, background="inf") > 0
-            if depth is not None:
-                bg = ops._background_adjacent(depth)
-            else:
-                zero = np.rint(ids) == 0
-                bg = np.zeros((h, w), bool)
-                bg[:, :-1] |= zero[:, 1:]
-                bg[:, 1:] |= zero[:, :-1]
-                bg[:-1] |= zero[1:]
-                bg[1:] |= zero[:-1]
-            outer[ide & bg] = 255
-            inner[ide & ~bg] = 255
-        used = True
-    if use_vn and img.has_role("normal"):
+    has_n = img.has_role("normal")
+    vn_normals = view = None
+    if use_vn and has_n:
         try:
-            n_cam = get_normals(img)
+            vn_normals = get_normals(img)
         except ChannelError as e:
             ctx.warn_once("vn", f"no V·N silhouettes: {e}")
+            use_vn = False
         else:
-            vn = ops.silhouette_edges(n_cam, _view(img, yfov), threshold=vn_threshold, softness=0.5)
-            used = True
-    if use_color and img.has_role("beauty"):
-        inner[ops.color_edges(get_rgba(img)[..., :3], threshold=color_threshold, operator=operator) > 0] = 255
-        used = True
-    if not used:
-        raise ChannelError(
-            "line detection needs a depth, normal or id AOV (with its use_* knob on); "
-            f"channels present: {_present(img)}"
-        )
-    inner &= ~outer
-    return outer, inner, vn
+            view = _view(img, yfov)
+    return {"depth": get_depth(img) if img.has_role("depth") else None,
+            "depth_background": "inf",
+            "normals": _normal_planes(img) if has_n else None,
+            "ids": img.role_plane("id") if img.has_role("id") else None,
+            "vn_normals": vn_normals, "view": view, "use_vn": use_vn, "perspective": _perspective(img)}
+
+
+def _beauty_planes(img: Image) -> list[np.ndarray] | None:
+    """The beauty's planes for the ops (grey, RGB or RGBA; a two-channel beauty gets B = 0); None without one."""
+    if not img.has_role("beauty"):
+        return None
+    names = img.role("beauty")
+    planes = [img[c] for c in names[:4]]
+    if len(planes) == 2:
+        planes.append(np.zeros(img.shape, np.float32))
+    return planes
+
+
+def _no_lines(img: Image, e: ChannelError) -> ChannelError:
+    return ChannelError("line detection needs a depth, normal or id AOV (with its use_* knob on); "
+                        f"channels present: {_present(img)}")
+
+
+def _detect8(ctx: Context, img: Image, *, operator: str, depth_threshold: float, normal_threshold: float,
+             use_depth: bool, use_normal: bool, use_id: bool, use_vn: bool, vn_threshold: float, vn_lower: float,
+             use_color: bool, color_threshold: float, yfov: float) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """:func:`detect_lines` with 0/255 uint8 masks (:func:`npr_comp.ops.edges._detect_lines8` on the image's AOVs)."""
+    _check_lower(ctx, vn_lower, vn_threshold, "vn_threshold")
+    a = _aovs(ctx, img, use_vn, yfov)
+    rgb = get_rgba(img)[..., :3] if use_color and img.has_role("beauty") else None
+    zr = ops._Lazy(lambda: _depth_range(img)) if a["depth"] is not None else None
+    try:
+        return ops._detect_lines8(img.shape, depth=a["depth"], normals=a["normals"], ids=a["ids"], rgb=rgb,
+                                  vn_normals=a["vn_normals"], view=a["view"], perspective=a["perspective"],
+                                  operator=operator, depth_threshold=depth_threshold,
+                                  normal_threshold=normal_threshold, use_depth=use_depth, use_normal=use_normal,
+                                  use_id=use_id, use_vn=a["use_vn"], vn_threshold=vn_threshold, vn_lower=vn_lower,
+                                  use_color=use_color, color_threshold=color_threshold, zrange=zr)
+    except ChannelError as e:
+        raise _no_lines(img, e) from None
 
 
 def detection_params() -> list[Param]:
@@ -344,6 +314,7 @@ def detection_params() -> list[Param]:
         Param.bool("use_id", True, doc="Draw object-id boundaries (outer against the background, else inner)."),
         Param.bool("use_vn", False, doc="Add the V·N silhouette band (eq 21–22; outer); its width comes from vn_threshold and the curvature."),
         Param.float("vn_threshold", 0.15, min=1e-4, max=1.0, doc="V·N band threshold (eq 22)."),
+        Param.float("vn_lower", 0.0, min=-1.0, max=0.9999, doc=_LOWER_DOC),
         Param.float("yfov", 0.0, min=0.0, max=179.0, unit="deg",
                     doc="Vertical field of view for V·N when the image has no camera metadata (0: orthographic)."),
         Param.bool("use_color", False, doc="Add colour-buffer edges (inner; for comparison, see the docs)."),
@@ -352,7 +323,9 @@ def detection_params() -> list[Param]:
 
 
 _DETECT_KEYS = ("operator", "depth_threshold", "normal_threshold", "use_depth", "use_normal", "use_id", "use_vn",
-                "vn_threshold", "use_color", "color_threshold", "yfov")
+                "vn_threshold", "vn_lower", "use_color", "color_threshold", "yfov")
+_STYLE_KEYS = ("lines", "min_pixels", "width", "inner_scale", "aa", "reduction_min", "reduction_start",
+               "reduction_end")
 
 
 def _detect(ctx: Context, img: Image, p: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
@@ -361,45 +334,11 @@ def _detect(ctx: Context, img: Image, p: Mapping[str, Any]) -> tuple[np.ndarray,
 
 def _rgba_planes(img: Image, background: Sequence[float]) -> np.ndarray:
     """A ``(4, H, W)`` float32 copy of the beauty (alpha 1 when it has none), or ``background`` without one."""
-    h, w = img.shape
-    out = np.empty((4, h, w), np.float32)
-    if not img.has_role("beauty"):
-        out[:] = np.asarray(background, np.float32)[:, None, None]
-        return out
-    names = img.role("beauty")
-    n = min(len(names), 4)
-    for i in range(3):
-        if i < n:
-            out[i] = img[names[i]]
-        elif n == 1:
-            out[i] = out[0]
-        else:
-            out[i] = 0.0
-    if n == 4:
-        out[3] = img[names[3]]
-    else:
-        out[3] = 1.0
-    return out
+    planes = _beauty_planes(img)
+    return ops._rgba_planar(None if planes is None else ops._image_planes(planes), img.shape, background)
 
 
-def _over(planes: np.ndarray, cov: np.ndarray | ops._Coverage, color: Sequence[float]) -> np.ndarray:
-    """Line colour over ``(4, H, W)`` planes with coverage, in place, touching only covered pixels (as ops.draw_lines)."""
-    sp = cov if isinstance(cov, ops._Coverage) else ops._Coverage.of(np.asarray(cov, np.float32))
-    if sp.idx.size:
-        c = np.clip(sp.val, 0.0, 1.0) * np.float32(color[3])
-        with np.errstate(invalid="ignore", over="ignore"):  # a beauty holding inf stays non-finite
-            _over_pixels(planes, sp.idx, c, color)
-    return planes
-
-
-def _over_pixels(planes: np.ndarray, idx: np.ndarray, c: np.ndarray, color: Sequence[float]) -> None:
-    for k in range(4):
-        pv = planes[k].reshape(-1)
-        v = pv[idx]
-        if k < 3:
-            pv[idx] = v + (np.float32(color[k]) - v) * c
-        else:
-            pv[idx] = v + c * (1 - v)
+_over = ops._over_planes  # line colour over (4, H, W) planes with coverage, in place
 
 
 def _finish(img: Image, planes: np.ndarray | None, channel: str, cov: np.ndarray) -> Image:
@@ -407,24 +346,9 @@ def _finish(img: Image, planes: np.ndarray | None, channel: str, cov: np.ndarray
     return with_matte(out, channel, cov) if channel else out
 
 
-def _combine(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return 1.0 - (1.0 - a) * (1.0 - b)
-
-
-def _combine_sparse(a: ops._Coverage, b: ops._Coverage) -> np.ndarray:
-    """``_combine`` of two sparse coverages as a dense plane, computed only where either covers (same values)."""
-    out = np.zeros(a.shape, np.float32)
-    flat = out.reshape(-1)
-    if a.idx.size:
-        flat[a.idx] = _combine(a.val, np.float32(0.0))
-    if b.idx.size:
-        av = np.zeros(b.idx.shape, np.float32)  # a's coverage at b's pixels
-        if a.idx.size:
-            pos = np.minimum(np.searchsorted(a.idx, b.idx), a.idx.size - 1)
-            hit = a.idx[pos] == b.idx
-            av[hit] = a.val[pos[hit]]
-        flat[b.idx] = _combine(av, b.val)
-    return out
+def _finish_rgba(img: Image, rgba: np.ndarray | None, channel: str, cov: np.ndarray | None) -> Image:
+    out = with_rgba(img, rgba) if rgba is not None else img
+    return with_matte(out, channel, cov) if channel else out
 
 
 @node(
@@ -435,12 +359,13 @@ def _combine_sparse(a: ops._Coverage, b: ops._Coverage) -> np.ndarray:
     ],
     params=[
         *detection_params(),
-        Param.choice("lines", "all", ["all", "outer", "inner"], doc="Which lines to draw: all, outer (silhouettes) or inner (creases, ids)."),
+        Param.choice("lines", "all", list(ops.OUTLINE_LINES), doc="Which lines to draw: all, outer (silhouettes) or inner (creases, ids)."),
         Param.int("min_pixels", 0, min=0, max=1000000, doc="Drop edge specks of fewer pixels (8-connected), e.g. from stray depth samples; 0: keep all."),
         Param.float("width", 2.0, min=0.0, max=256.0, unit="px", pixel_sized=True, doc="Width of the outer lines (and the inner ones, times inner_scale)."),
         Param.float("inner_scale", 1.0, min=0.0, max=16.0, doc="Inner line width as a fraction of width."),
         Param.color("color", _LINE_COLOR, doc="Line colour (RGBA, linear)."),
-        Param.json("inner_color", None, doc="Inner line colour (RGBA); null: the same as color."),
+        Param.json("inner_color", None, doc="Inner line colour (RGBA); null: the same as color.").with_check(
+            _check_color_or_null),
         Param.choice("aa", "fast", ops.AA_MODES, doc=_AA_DOC),
         *reduction_params(),
         Param.bool("draw", True, doc="Draw the lines over the beauty; false: only store their coverage in channel."),
@@ -449,52 +374,41 @@ def _combine_sparse(a: ops._Coverage, b: ops._Coverage) -> np.ndarray:
     ],
     produces=_makes("channel"),
     category="lines",
-    version=2,
+    version=3,
 )
 def outline(ctx: Context, image: Image, *, depth_threshold: float, normal_threshold: float, operator: str,
-            use_depth: bool, use_normal: bool, use_id: bool, use_vn: bool, vn_threshold: float, yfov: float,
-            use_color: bool, color_threshold: float, lines: str, min_pixels: int, width: float, inner_scale: float,
-            color: list[float], inner_color: Any, aa: str, reduction_min: float, reduction_start: float,
-            reduction_end: float, draw: bool, background: list[float], channel: str) -> Image:
+            use_depth: bool, use_normal: bool, use_id: bool, use_vn: bool, vn_threshold: float, vn_lower: float,
+            yfov: float, use_color: bool, color_threshold: float, lines: str, min_pixels: int, width: float,
+            inner_scale: float, color: list[float], inner_color: Any, aa: str, reduction_min: float,
+            reduction_start: float, reduction_end: float, draw: bool, background: list[float],
+            channel: str) -> Image:
     """Depth + normal + id (+ V·N, colour) lines drawn over the beauty (§3.1, Fig. 10e).
 
     Outer lines (silhouettes) and inner lines (creases, id boundaries
     between objects) can be drawn with their own width and colour; widths can
     shrink with distance. Uses whichever AOVs the image has (at least one);
-    without a beauty the lines are drawn on ``background``.
+    without a beauty the lines are drawn on ``background``. A thin wrapper
+    over :func:`npr_comp.ops.edges.outline`.
     """
     p = locals()
+    _check_lower(ctx, vn_lower, vn_threshold, "vn_threshold")
     icolor = _color(inner_color, f"{ctx.node or 'Outline'}.inner_color", color)
-    outer, inner, vn = _detect8(ctx, image, **{k: p[k] for k in _DETECT_KEYS})  # 0/255 uint8
-    if min_pixels > 1:
-        drop = ops._speckles(cv2.bitwise_or(outer, inner) if outer.size > ops._TINY else outer | inner, min_pixels)
-        if drop is not None:
-            outer.reshape(-1)[drop] = 0
-            inner.reshape(-1)[drop] = 0
-    if lines == "outer":
-        inner[:] = 0
-    elif lines == "inner":
-        outer[:] = 0
-        vn = None
-    w_out = _width_spec(ctx, image, width, p)
-    w_in = _width_spec(ctx, image, width * inner_scale, p)
-    same = inner_scale == 1.0 and icolor == list(color)
-    if same:
-        cov_o = _coverage(outer | inner, w_out, aa)
-        cov_i = ops._Coverage(cov_o.shape)
-    else:
-        cov_o = _coverage(outer, w_out, aa)
-        cov_i = _coverage(inner, w_in, aa)
-    if vn is not None:
-        cov_o = ops._Coverage.of(np.maximum(cov_o.dense(), vn))
-    total = _combine_sparse(cov_o, cov_i) if not same else cov_o.dense()
-    planes = None
-    if draw:
-        planes = _rgba_planes(image, background)
-        if not same:
-            _over(planes, cov_i, icolor)
-        _over(planes, cov_o, color)
-    return _finish(image, planes, channel, total)
+    a = _aovs(ctx, image, use_vn, yfov)
+    knobs = {k: p[k] for k in _DETECT_KEYS if k not in ("yfov", "use_vn")}
+    knobs.update({k: p[k] for k in _STYLE_KEYS}, use_vn=a.pop("use_vn"), color=color, inner_color=icolor, **a)
+    try:
+        if draw and channel:
+            rgba, total = ops.outline(_beauty_planes(image), background=background, return_coverage=True, **knobs)
+        elif draw:
+            rgba, total = ops.outline(_beauty_planes(image), background=background, **knobs), None
+        else:
+            rgba = None
+            rgb = get_rgba(image)[..., :3] if use_color and image.has_role("beauty") else None
+            total = ops.outline_coverage(rgb=rgb, **knobs)
+    except ChannelError as e:
+        raise _no_lines(image, e) from None
+    _warn_reduction(ctx, image, width, p)  # after detection: an image without AOVs fails with one line
+    return _finish_rgba(image, rgba, channel, total)
 
 
 @node(
@@ -640,7 +554,8 @@ def _source_mask(ctx: Context, img: Image, channel: str, p: Mapping[str, Any]) -
         Param.float("stroke_length", 24.0, min=2.0, max=4096.0, unit="px", pixel_sized=True, doc="Arc length of each stroke."),
         Param.float("width", 2.5, min=0.1, max=128.0, unit="px", pixel_sized=True, doc="Stroke thickness."),
         Param.float("angle", 12.0, min=0.0, max=180.0, unit="deg",
-                    doc="Eq 3's threshold d: turns beyond it get the leftward/rightward stroke textures."),
+                    doc="Turning angle beyond which a stroke gets the leftward/rightward texture (eq 3's 90° − d, "
+                    "reading its E1·E2 as the cross product; see docs/lines.md)."),
         Param.float("bow", 1.5, min=0.0, max=64.0, unit="px", pixel_sized=True, doc="Bend of the leftward/rightward textures."),
         Param.float("overlap", 0.2, min=0.0, max=0.9, doc="Fraction of a stroke shared with the next one."),
         Param.float("smoothing", 1.5, min=0.0, max=32.0, unit="px", pixel_sized=True, doc="Smoothing of the traced contours."),
@@ -651,10 +566,11 @@ def _source_mask(ctx: Context, img: Image, channel: str, p: Mapping[str, Any]) -
     ],
     produces=_makes("channel"),
     category="lines",
+    version=2,
 )
 def curvature_strokes(ctx: Context, image: Image, *, source: str, depth_threshold: float, normal_threshold: float,
                       operator: str, use_depth: bool, use_normal: bool, use_id: bool, use_vn: bool,
-                      vn_threshold: float, yfov: float, use_color: bool, color_threshold: float,
+                      vn_threshold: float, vn_lower: float, yfov: float, use_color: bool, color_threshold: float,
                       stroke_length: float, width: float, angle: float, bow: float, overlap: float,
                       smoothing: float, color: list[float], draw: bool, background: list[float],
                       channel: str) -> Image:

@@ -16,7 +16,11 @@ from ..ops import pencil as ops
 from ..registry import Context, Input, Param, node
 from ._common import foreground_ids as _fg_ids
 from ._common import get_ids, get_normals, get_rgba, with_matte, with_rgba
-from .shading import light_params, resolve_light, shadow_plane, surface_mask
+from .shading import (NORMALS_SPACE_DOC, light_params, normal_space_of, raw_normal_planes, shading_light,
+                      shadow_plane, surface_mask, world_to_camera_3x3)
+
+#: Eq 17 modes of the Pencil node's ``paper_interaction`` knob.
+PAPER_INTERACTIONS = ("graphite", "literal")
 
 
 def _needs(p: Mapping[str, Any]) -> list[str]:
@@ -26,6 +30,36 @@ def _needs(p: Mapping[str, Any]) -> list[str]:
     if p["tone"] == "luminance":
         out.append("beauty")
     return out
+
+
+def _tone_source(ctx: Context, image: Image, tone: str) -> str:
+    """``tone``, or ``luminance`` (warned once) when ``diffuse`` has no normal AOV but there is a beauty.
+
+    Neither: the ChannelError of the missing ``normal`` role, listing the channels.
+    """
+    if tone == "diffuse" and not image.has_role("normal"):
+        if not image.has_role("beauty"):
+            image.role("normal")  # raises, naming the role and the channels present
+        ctx.warn_once("tone", "tone=diffuse needs a normal AOV, which the image lacks: the tone comes from the "
+                      "beauty's luminance instead (set tone=luminance to silence this)")
+        return "luminance"
+    return tone
+
+
+def _screen_normals(ctx: Context, image: Image, direction: str) -> np.ndarray | None:
+    """Camera-space normals for the stroke directions that follow the form; None for ``screen`` (warned when
+    the form cannot be followed: no normals, or world-space normals without the camera to rotate them)."""
+    if direction == "screen":
+        return None
+    if not image.has_role("normal"):
+        ctx.warn_once("direction", f"direction={direction} needs a normal AOV: strokes keep the screen angle")
+        return None
+    if normal_space_of(image) == "world" and world_to_camera_3x3(image) is None:
+        ctx.warn_once("direction", f"direction={direction} follows the screen-space normals, but the normals are in "
+                      "world space and the file has no worldToCamera matrix to bring them into camera space: "
+                      "strokes keep the screen angle")
+        return None
+    return get_normals(image)
 
 
 @lru_cache(maxsize=4)
@@ -60,8 +94,9 @@ def _paper(ctx: Context, shape: tuple[int, int], paper: str, seed: int, scale: f
                   doc="AOVs: normals (tone from N·L, stroke directions) or a beauty (tone from luminance).")],
     params=[
         Param.choice("tone", "diffuse", ["diffuse", "luminance"],
-                     doc="Decision parameter: diffuse = N·L (times the light's shadow matte), luminance = the beauty's."),
-        *light_params(),
+                     doc="Decision parameter: diffuse = N·L (times the light's shadow matte; without a normal AOV "
+                     "the beauty's luminance, warned once), luminance = the beauty's."),
+        *light_params(NORMALS_SPACE_DOC),
         Param.bool("shadows", True, doc="Multiply N·L by the light's shadow matte when the image has one."),
         Param.float("ambient", 0.1, min=0.0, max=1.0, doc="Tone floor: tone = ambient + (1 - ambient) N·L."),
         Param.float("exposure", 1.0, min=0.0, max=16.0, doc="Multiplier of the decision parameter before clipping."),
@@ -90,6 +125,11 @@ def _paper(ctx: Context, shape: tuple[int, int], paper: str, seed: int, scale: f
         Param.float("paper_fibres", 0.5, min=0.0, max=4.0, doc="Fibre streaks of the procedural paper."),
         Param.float("paper_bump", 6.0, min=0.0, max=100.0, doc="Strength of the paper normal map."),
         Param.float("alpha_p", 0.35, min=0.0, max=4.0, doc="Eq 17's α_p: pencil-paper interaction."),
+        Param.choice("paper_interaction", "graphite", list(PAPER_INTERACTIONS),
+                     doc="Eq 17: graphite = c_t + α_p (d·n)(1 − c_t), the paper's relief only where there is "
+                     "graphite (a deviation: blank paper has no stroke direction d, and its grain is applied by "
+                     "the composite); literal = the seed's c_t + α_p (d·n) everywhere, so the stroke-direction "
+                     "field shows on blank paper too."),
         Param.float("grain", 0.12, min=0.0, max=1.0, doc="How much the paper's valleys darken it (paper blended everywhere)."),
         Param.color("paper_color", [0.95, 0.93, 0.88], doc="Paper colour (linear)."),
         Param.color("pencil_color", [0.1, 0.1, 0.12], doc="Graphite colour at full darkness (linear)."),
@@ -104,22 +144,26 @@ def pencil(ctx: Context, image: Image, *, tone: str, light_direction: list[float
            levels: int, sqrt_adjust: bool, quantize: bool,
            alpha_b: float, stroke_length: float, stroke_width: float, cross_levels: int, darkest: float,
            texture_size: int, scale: float, direction: str, angle: float, directions: int, paper: str,
-           paper_scale: float, paper_fibres: float, paper_bump: float, alpha_p: float, grain: float,
-           paper_color: list[float], pencil_color: list[float], seed: int, channel: str) -> Image:
+           paper_scale: float, paper_fibres: float, paper_bump: float, alpha_p: float, paper_interaction: str,
+           grain: float, paper_color: list[float], pencil_color: list[float], seed: int, channel: str) -> Image:
     """Pencil drawing (§4.1): hatching textures chosen by tone, rotated to follow the form, on paper.
 
     Tone (N·L or luminance, square-root adjusted) picks tonal-art-map
     levels built with eq 16; strokes follow the chosen direction field;
     eq 17 couples them with the paper's normal map; paper shows everywhere,
-    hatching only on surfaces.
+    hatching only on surfaces. N·L is taken in the normals' own space (world-space
+    normals need no camera with a world-space light); the form-following
+    directions need camera-space normals and fall back to the screen angle
+    (warned once) without them.
     """
     h, w = image.shape
-    normals = get_normals(image) if image.has_role("normal") else None
+    tone = _tone_source(ctx, image, tone)
+    planes = raw_normal_planes(image) if image.has_role("normal") else None  # as stored: any space
     if tone == "diffuse":
-        lv = resolve_light(ctx, image, light_direction, light_space, light)
-        n = normals
+        planes, lv = shading_light(ctx, image, light_direction, light_space, light)  # N·L in the normals' space
+        nx, ny, nz = planes
         with np.errstate(invalid="ignore", over="ignore"):
-            t = np.clip(n[..., 0] * lv[0] + n[..., 1] * lv[1] + n[..., 2] * lv[2], 0.0, 1.0)
+            t = np.clip(nx * lv[0] + ny * lv[1] + nz * lv[2], 0.0, 1.0)
         if shadows:
             s = shadow_plane(image, light)
             if s is not None:
@@ -132,8 +176,10 @@ def pencil(ctx: Context, image: Image, *, tone: str, light_direction: list[float
         surf = surface_mask(image)
     except ChannelError:  # no depth / alpha: hatch everywhere
         surf = np.ones((h, w), bool)
-    if normals is not None:
-        surf = surf & (np.einsum("hwc,hwc->hw", normals, normals) > 1e-6)
+    if planes is not None:
+        nx, ny, nz = planes
+        with np.errstate(invalid="ignore", over="ignore"):
+            surf = surf & (nx * nx + ny * ny + nz * nz > 1e-6)  # |N| does not depend on the space; NaN: off
     t = np.where(surf, t, np.float32(1.0)).astype(np.float32)
     if background_hatching < 1.0 and foreground_ids is not None and image.has_role("id"):
         if not (isinstance(foreground_ids, list) and all(isinstance(i, (int, float)) and not isinstance(i, bool)
@@ -147,12 +193,13 @@ def pencil(ctx: Context, image: Image, *, tone: str, light_direction: list[float
     tam = ops.tonal_art_map(levels=levels, size=texture_size, seed=seed, stroke_length=min(stroke_length, texture_size),
                             stroke_width=stroke_width, alpha_b=alpha_b, darkest=darkest,
                             cross_levels=min(cross_levels, levels - 1))
+    normals = _screen_normals(ctx, image, direction)  # camera space, only where the strokes follow the form
     phi = ops.hatch_angles(normals, (h, w), mode=direction if normals is not None else "screen", angle=angle)
     hatch = ops.hatching(t, phi, tam, scale=scale, directions=directions, sqrt_adjust=sqrt_adjust, quantize=quantize)
     hatch = np.where(surf, hatch, np.float32(1.0))
     height = _paper(ctx, (h, w), paper, seed, paper_scale, paper_fibres)
     pn = ops.pencil_paper_normals(height, strength=paper_bump)
-    c = ops.pencil_paper_interaction(hatch, phi, pn, alpha=alpha_p, graphite_only=True)
+    c = ops.pencil_paper_interaction(hatch, phi, pn, alpha=alpha_p, graphite_only=paper_interaction == "graphite")
     rgb = ops.pencil_composite(c, height, paper_color=paper_color[:3], pencil_color=pencil_color[:3], grain=grain)
     rgba = np.empty((h, w, 4), np.float32)
     rgba[..., :3] = rgb

@@ -9,6 +9,8 @@ passthrough) are shared with :mod:`npr_comp.nodes.styles` and
 from __future__ import annotations
 
 import colorsys
+import json
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -38,11 +40,28 @@ NORMALS_SPACE_DOC = ("Space of light_direction. N·L is taken in the normals' sp
                      "Blender's: give light_direction with light_space=world).")
 
 
+def check_light_direction(value: Any, label: str) -> Any:
+    """Knob validator: ``[]`` (from the header) or 3 finite numbers, not all zero (a direction towards the light)."""
+    if len(value) == 0:
+        return value
+    if len(value) != 3 or not all(math.isfinite(x) for x in value) or not any(x != 0 for x in value):
+        raise ParamError(f"{label}: expected [] (the header's light) or 3 finite numbers, not all zero (a "
+                         f"direction towards the light), got {json.dumps(list(value))}")
+    return value
+
+
+def check_ramp(value: Any, label: str) -> Any:
+    """Knob validator of a ramp knob: a preset name or the JSON stops :func:`~npr_comp.ops.ramps.parse_ramp` reads."""
+    parse_ramp(value, where=label)
+    return value
+
+
 def light_params(space_doc: str | None = None) -> list[Param]:
     """The light knobs every shading node has (``space_doc``: the ``light_space`` doc, default camera-space shading)."""
     return [
         Param.floats("light_direction", [], doc="Direction towards the light, 3 numbers; empty: the header's "
-                     "npr:lights (else a default upper-left key light, with a warning)."),
+                     "npr:lights (else a default upper-left key light, with a warning).").with_check(
+            check_light_direction),
         Param.choice("light_space", "camera", ["camera", "world"],
                      doc=space_doc or "Space of light_direction (world needs the file's worldToCamera)."),
         Param.str("light", "", doc="Header light to use, and its shadow.<light> matte; empty: the first."),
@@ -362,7 +381,8 @@ def load_ramp(ctx: Context, ramp: Any, ramp_file: str, default: Ramp) -> Ramp:
 def ramp_params() -> list[Param]:
     return [
         Param.json("ramp", None, doc="A ramp: list of [position, colour, interpolation] stops, {\"stops\": ..., "
-                   "\"interpolation\": ...}, or a preset name (lake, three_tone, two_lights, soft); null: bands from thresholds."),
+                   "\"interpolation\": ...}, or a preset name (lake, three_tone, two_lights, soft); null: bands from "
+                   "thresholds.").with_check(check_ramp),
         Param.path("ramp_file", "", doc="Ramp from a file: .json (as the ramp knob) or an image (middle row, one texel per pixel)."),
         Param.choice("filter", "aa", RAMP_FILTERS, doc="nearest: hard exact band edges; linear: the ramp baked to "
                      "'texels' texels and linearly filtered (the seed's soft, too-wide edges); aa: exact, edges "
@@ -526,7 +546,8 @@ def _decaudin_needs(p: Mapping[str, Any]) -> list[str]:
                      doc="How lights combine: mean (two lights give three tones), max (lit by any), min (shadowed by any)."),
         Param.str("lights", "", doc="Comma-separated header lights to use; empty: all the header's lights (or one "
                   "light from light_direction)."),
-        Param.floats("light_direction", [], doc="A single light's direction when the header has no npr:lights."),
+        Param.floats("light_direction", [], doc="A single light's direction when the header has no npr:lights.").with_check(
+            check_light_direction),
         Param.choice("light_space", "camera", ["camera", "world"], doc=NORMALS_SPACE_DOC),
         Param.bool("backface", True, doc="Backface shadowing: unlit where L·N < 0."),
         Param.bool("shadows", True, doc="Projected shadows from the shadow.<light> mattes."),
@@ -620,7 +641,7 @@ def _spec_needs(p: Mapping[str, Any]) -> list[str]:
         Param.float("shininess", 30.0, min=0.01, max=10000.0, doc="Phong exponent, applied before indexing (eq 5)."),
         Param.path("ramp_file", "", doc="2D shading map image: x (columns) = specular 0..1, y (rows, bottom up) = "
                    "diffuse 0..1; empty: generated from the diffuse ramp and specular_threshold."),
-        Param.json("ramp", None, doc="Diffuse ramp of the generated map (as CelShade's ramp); null: bands from thresholds (eq 4)."),
+        Param.json("ramp", None, doc="Diffuse ramp of the generated map (as CelShade's ramp); null: bands from thresholds (eq 4).").with_check(check_ramp),
         Param.floats("thresholds", [0.5], min=0.0, max=1.0, doc="Diffuse band boundaries when ramp is null."),
         Param.float("specular_threshold", 0.5, min=1e-6, max=1.0, doc="Specular index above which the highlight colour shows."),
         Param.color("highlight", [1.0, 1.0, 1.0], doc="Highlight colour of the generated map."),

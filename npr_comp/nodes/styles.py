@@ -19,6 +19,7 @@ from ..registry import Context, Input, Param, node
 from ._common import foreground_ids as fg_ids_of, get_ids, get_rgba, with_rgba
 from .shading import (
     NORMALS_SPACE_DOC,
+    check_ramp,
     finish,
     light_params,
     load_ramp,
@@ -85,7 +86,7 @@ def _rotate_light(image: Image, lv: np.ndarray, degrees: float) -> np.ndarray:
         Param.bool("pseudo_edges", True, doc="Thin dark intervals between each solid band and its gradient."),
         Param.float("edge_width", 0.02, min=1e-4, max=0.2, doc="Pseudo-edge width in L·N units."),
         Param.color("edge_color", [0.0, 0.0, 0.0], doc="Pseudo-edge colour."),
-        Param.json("ramp", None, doc="Replace the generated soft-cel ramp (JSON stops or a preset name)."),
+        Param.json("ramp", None, doc="Replace the generated soft-cel ramp (JSON stops or a preset name).").with_check(check_ramp),
         Param.path("ramp_file", "", doc="Replace it from a file (.json or an image)."),
         Param.choice("hatching", "none", ["none", "lines", "cross"],
                      doc="Ramp hatching with pseudo edges (Fig. 47): iso-L·N ink lines in the dark half; cross adds a "

@@ -29,8 +29,10 @@ Operators (:data:`EDGE_OPERATORS`), the accuracy/speed trade of the detectors:
                horizon) fires once its per-pixel depth change passes the
                threshold.
 ``sobel``      3x3 Sobel gradient (normalised so a step of height h reads h),
-               then thinned to one pixel (near side for depth, non-maximum
-               suppression for normals/colour); smoother on noisy data.
+               then thinned to one pixel by non-maximum suppression along
+               x or y (for depth among the near-side pixels, so neither the
+               background nor the far side suppresses them); smoother on
+               noisy data.
 ``scharr``     as Sobel with Scharr's rotation-invariant weights.
 ``laplacian``  depth: second difference of *inverse* depth (depth for an
                orthographic camera), relative to it, near side only. Planes
@@ -74,6 +76,9 @@ __all__ = [
     "line_coverage",
     "draw_lines",
     "double_contour",
+    "OUTLINE_LINES",
+    "outline",
+    "outline_coverage",
 ]
 
 #: Operators of :func:`depth_edges`, :func:`normal_edges` and :func:`color_edges`.
@@ -230,8 +235,11 @@ def depth_edges(depth: np.ndarray, *, threshold: float = 0.05, operator: str = "
     farther by more than the relative ``threshold``,
     ``log z_q - log z_p > log(1 + threshold)`` (``z_q > z_p (1 + threshold)``).
     ``sobel`` / ``scharr``: the gradient magnitude of ``log z`` exceeds
-    ``log(1 + threshold)`` and ``p`` is nearer than the mean of its 3x3
-    neighbourhood (the near side). ``laplacian``: ``-Δw / w > t / (1 + t)``
+    ``log(1 + threshold)``, ``p`` is nearer than the mean of its 3x3
+    neighbourhood (the near side), and its magnitude is a maximum among the
+    near-side pixels beside it along x or y, whichever axis the gradient
+    leans to (non-maximum suppression: one pixel wide, like ``neighbour``).
+    ``laplacian``: ``-Δw / w > t / (1 + t)``
     with ``w = 1 / z`` (``w = z`` and ``Δz / z > t`` for orthographic
     views), which is the same threshold for a straight step and zero on any
     plane. Scaling depth by any factor gives the same edges.
@@ -283,6 +291,11 @@ def depth_edges(depth: np.ndarray, *, threshold: float = 0.05, operator: str = "
             d = _sub(b, a)  # > 0: the second pixel is farther; NaN between two background pixels
             _mark_u8(axis, _cmp(d, float(lim), cv2.CMP_GT), _cmp(d, -float(lim), cv2.CMP_LT), e8)
         return _u8_to_mask(e8)
+    if operator != "laplacian":  # sobel / scharr on log depth, background a large finite value beyond the farthest surface
+        rng = _finite_range(z)
+        if rng is None:
+            return np.zeros(z.shape, np.float32)
+        return _filter_depth_edges(z, rng[0], rng[1], lim, operator)
     fg = np.isfinite(z)
     if not fg.any():
         return np.zeros(z.shape, np.float32)
@@ -303,17 +316,62 @@ def depth_edges(depth: np.ndarray, *, threshold: float = 0.05, operator: str = "
                 r = _laplacian(zs) / zs
             edge = fg & (r > np.float32(threshold))
         return edge.astype(np.float32)
-    # sobel / scharr on log depth, background a large finite value beyond the farthest surface
-    with np.errstate(divide="ignore"):
-        lz = np.log(z)
-    lo, hi = float(np.log(zf.min())), float(np.log(zf.max()))
-    big = max(10.0, 4.0 * float(lim))
-    lz = np.where(fg, lz - np.float32(lo), np.float32(hi - lo + big)).astype(np.float32)
+    raise AssertionError(operator)
+
+
+def _filter_depth_edges(z: np.ndarray, zmin: float, zmax: float, lim: np.float32, operator: str) -> np.ndarray:
+    """``sobel`` / ``scharr`` :func:`depth_edges` of a canonical plane whose finite depths span ``[zmin, zmax]``."""
+    lo = float(np.log(np.float32(zmin)))
+    hi = float(np.log(np.float32(zmax)))
+    bgv = np.float32(hi - lo + max(10.0, 4.0 * float(lim)))
+    large = z.size > _TINY and math.log(_F32_MAX) - 1.0 > float(bgv) + lo
+    if large:  # in OpenCV: +inf -> the largest float32 (a fast log), shifted, then clipped to the background value
+        lz = cv2.min(z, _F32_MAX)
+        cv2.log(lz, dst=lz)
+        cv2.subtract(lz, lo, dst=lz)
+        cv2.min(lz, float(bgv), dst=lz)
+    else:
+        fg = np.isfinite(z)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lz = np.where(fg, np.log(z) - np.float32(lo), bgv).astype(np.float32)
+    fg8 = _cmp(z, math.inf, cv2.CMP_LT)
     gx, gy = _gradient(lz, operator)
     mag = cv2.magnitude(gx, gy)
     mean = cv2.blur(lz, (3, 3), borderType=cv2.BORDER_REPLICATE)
-    edge = fg & (mag > lim) & (lz < mean)
-    return edge.astype(np.float32)
+    near = _and(fg8, _cmp(lz, mean, cv2.CMP_LT))  # the near side of the step
+    # Non-maximum suppression among near-side pixels (the background and the far side, which
+    # may respond more, never suppress them), along x or y, whichever the gradient leans to.
+    if large:
+        resp = cv2.copyTo(mag, near, np.full(z.shape, -1.0, np.float32))
+        horizontal = cv2.compare(cv2.absdiff(gx, 0.0), cv2.absdiff(gy, 0.0), cv2.CMP_GE)
+    else:
+        resp = np.where(near > 0, mag, np.float32(-1.0))
+        horizontal = _cmp(np.abs(gx), np.abs(gy), cv2.CMP_GE)
+    edge = _and(_and(near, _cmp(mag, float(lim), cv2.CMP_GT)), _ridge(resp, horizontal))
+    return _u8_to_mask(edge)
+
+
+def _ridge(resp: np.ndarray, horizontal8: np.ndarray) -> np.ndarray:
+    """Non-maximum suppression keeping ties on both sides: ``resp`` ``>=`` both neighbours along x
+    (where ``horizontal8``, 0/255 uint8) or y; 0/255 uint8."""
+    h, w = resp.shape
+    if resp.size <= _TINY or h < 3 or w < 3:
+        p = cv2.copyMakeBorder(resp, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=-1.0)
+        c = p[1:-1, 1:-1]
+        keep_x = _and(_cmp(c, p[1:-1, 2:], cv2.CMP_GE), _cmp(c, p[1:-1, :-2], cv2.CMP_GE))
+        keep_y = _and(_cmp(c, p[2:, 1:-1], cv2.CMP_GE), _cmp(c, p[:-2, 1:-1], cv2.CMP_GE))
+        return _or(_and(keep_x, horizontal8), _and(keep_y, ~horizontal8))
+    # in place on views: a pixel beyond the border counts as -1, which every response (>= -1) beats
+    keep = np.full((h, w), 255, np.uint8)
+    for axis in (1, 0):
+        a, b = _pairs(resp, axis)
+        ka, kb = _pairs(keep, axis)
+        ge, le = cv2.compare(a, b, cv2.CMP_GE), cv2.compare(a, b, cv2.CMP_LE)
+        sel_a, sel_b = _pairs(horizontal8 if axis == 1 else cv2.bitwise_not(horizontal8), axis)
+        # only the axis a pixel is suppressed along counts: clear where that axis applies and it loses
+        cv2.bitwise_and(ka, cv2.bitwise_or(ge, cv2.bitwise_not(sel_a)), dst=ka)
+        cv2.bitwise_and(kb, cv2.bitwise_or(le, cv2.bitwise_not(sel_b)), dst=kb)
+    return keep
 
 
 def _normal_planes(normals) -> list[np.ndarray]:
@@ -476,6 +534,22 @@ def _view(buf: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     return buf[:shape[0] * shape[1]].reshape(shape)
 
 
+def _zeroed(shape: tuple[int, int], n: int, slot: str) -> list[np.ndarray]:
+    """``n`` zeroed ``(H, W)`` uint8 masks in this thread's scratch ``slot`` (:func:`_buffers`).
+
+    For the per-frame masks of the lines pipeline: memory that stays mapped
+    between frames is not page-faulted and zeroed by the kernel again, which
+    fresh ``np.zeros`` pages are (the first write into them pays for it).
+    Valid until the slot is asked for again.
+    """
+    out = []
+    for b in _buffers(shape, np.uint8, n, slot):
+        v = _view(b, shape)
+        v.fill(0)
+        out.append(v)
+    return out
+
+
 def _depth_steps8(z: np.ndarray, threshold: float, zmax: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Near and far side of the depth steps of a canonical plane (more than ``_TINY`` pixels) in one pass.
 
@@ -497,8 +571,7 @@ def _depth_steps8(z: np.ndarray, threshold: float, zmax: float | None = None) ->
             cv2.log(lz, dst=lz)
         else:
             cv2.log(z, dst=lz)
-    near = np.zeros(z.shape, np.uint8)
-    far = np.zeros(z.shape, np.uint8)
+    near, far = _zeroed(z.shape, 2, "s")  # scratch: the caller is done with them before the next frame
     gbuf, lbuf = _buffers(z.shape, np.uint8, 2, "b")
     for axis in (1, 0):
         a, b = _pairs(lz, axis)
@@ -569,7 +642,7 @@ def _normal_edges8(normals, threshold: float) -> tuple[np.ndarray, list[np.ndarr
     bufs = _buffers(shape, np.float32, 2, "f") if big else []
     u, v8 = _unit_normals8(planes, bufs or None)  # then the buffers hold the dot products
     cos_t = float(math.cos(math.radians(threshold)))
-    e8 = np.zeros(shape, np.uint8)
+    e8, = _zeroed(shape, 1, "e") if big else (np.zeros(shape, np.uint8),)
     hbuf, = _buffers(e8.shape, np.uint8, 1, "b") if big else (None,)
     for axis in (1, 0):
         a = [_pairs(c, axis) for c in u]
@@ -798,14 +871,17 @@ def color_edges(rgb: np.ndarray, *, threshold: float = 0.1, operator: str = "nei
 
 
 def silhouette_edges(normals: np.ndarray, view: np.ndarray | Sequence[float] = (0.0, 0.0, 1.0), *,
-                     threshold: float = 0.2, softness: float = 0.0) -> np.ndarray:
-    """V·N silhouettes (seed §4.2, eq 21–22): ``0 <= V·N <= threshold`` marks a silhouette band.
+                     threshold: float = 0.2, softness: float = 0.0, lower: float = 0.0) -> np.ndarray:
+    """V·N silhouettes (seed §4.2, eq 21–22): ``lower <= V·N <= threshold`` marks a silhouette band.
 
     ``V`` is the unit vector from the surface towards the eye (per pixel for
     perspective views: :func:`npr_comp.camera.view_vectors`), ``N`` the
     normal in the same (camera) space. The band's width in pixels grows where
-    the surface curves away slowly, as with the seed's 1D-texture lookup;
-    slightly back-facing interpolated normals (``V·N < 0``) count too.
+    the surface curves away slowly, as with the seed's 1D-texture lookup.
+    The seed's band is ``0 <= V·N <= threshold``: ``lower`` defaults to its
+    0, so back-facing or flipped normals (``V·N < 0``: a normal AOV of the
+    wrong sign, or interpolated past the contour) are not silhouette; a
+    negative ``lower`` (down to -1) lets slightly back-facing pixels count.
 
     Parameters
     ----------
@@ -819,6 +895,9 @@ def silhouette_edges(normals: np.ndarray, view: np.ndarray | Sequence[float] = (
     softness : float
         0: a binary mask; > 0: coverage falling linearly from 1 at
         ``threshold (1 - softness)`` to 0 at ``threshold`` (anti-aliased band).
+    lower : float
+        Lower bound of ``V·N`` on the band, in [-1, threshold): pixels below
+        it are not silhouette (a hard cut).
 
     Returns
     -------
@@ -827,14 +906,18 @@ def silhouette_edges(normals: np.ndarray, view: np.ndarray | Sequence[float] = (
 
     Examples
     --------
-    >>> n = np.zeros((1, 3, 3), np.float32); n[0, :, 2] = (1.0, 0.1, 0.0); n[0, :, 0] = (0.0, 0.99, 1.0)
+    >>> n = np.zeros((1, 4, 3), np.float32); n[0, :, 2] = (1.0, 0.1, 0.0, -0.6); n[0, :, 0] = (0.0, 0.99, 1.0, 0.8)
     >>> silhouette_edges(n, threshold=0.2).tolist()
-    [[0.0, 1.0, 1.0]]
+    [[0.0, 1.0, 1.0, 0.0]]
+    >>> silhouette_edges(n, threshold=0.2, lower=-1).tolist()   # back-facing pixels too
+    [[0.0, 1.0, 1.0, 1.0]]
     """
     if not 0 < threshold <= 1:
         raise ParamError(f"threshold must be in (0, 1], got {threshold}")
     if not 0 <= softness <= 1:
         raise ParamError(f"softness must be in [0, 1], got {softness}")
+    if not -1 <= lower < threshold:
+        raise ParamError(f"lower must be in [-1, threshold = {threshold}), got {lower}")
     u, valid = _unit_normals(normals)
     if valid is None:  # every normal valid
         valid = np.ones(u[0].shape, bool)
@@ -846,6 +929,8 @@ def silhouette_edges(normals: np.ndarray, view: np.ndarray | Sequence[float] = (
     else:
         raise ParamError(f"view must be 3 numbers or (H, W, 3) like the normals, got shape {v.shape}")
     vn = np.nan_to_num(vn, nan=1.0, posinf=1.0, neginf=1.0)
+    if lower > -1:
+        valid = valid & (vn >= np.float32(lower))
     if softness == 0:
         out = valid & (vn <= np.float32(threshold))
         return out.astype(np.float32)
@@ -1515,3 +1600,504 @@ def double_contour(edges: np.ndarray, *, white_width: float = 4.0, black_width: 
     total = line_coverage(edges, width=white_width + 2 * black_width, aa=aa)
     white = line_coverage(edges, width=white_width, aa=aa)
     return total, white
+
+
+# ---------------------------------------------------------------------------
+# Outline: detection + styling + drawing in one call (the Outline node's op)
+# ---------------------------------------------------------------------------
+#: Which lines :func:`outline` draws.
+OUTLINE_LINES = ("all", "outer", "inner")
+
+
+def _finite_range(z: np.ndarray) -> tuple[float, float] | None:
+    """(nearest, farthest) finite depth of a canonical plane (background +inf, no NaN); None: no surface."""
+    if z.size > _TINY:
+        fg = cv2.compare(z, math.inf, cv2.CMP_LT)
+        if cv2.countNonZero(fg) == 0:
+            return None
+        lo, hi = cv2.minMaxLoc(z, mask=fg)[:2]
+        return float(lo), float(hi)
+    fin = z[np.isfinite(z)]
+    return (float(fin.min()), float(fin.max())) if fin.size else None
+
+
+class _Lazy:
+    """A value computed on first use (the depth range, shared by the detectors and the widths)."""
+
+    __slots__ = ("fn", "done", "value")
+
+    def __init__(self, fn):
+        self.fn, self.done, self.value = fn, False, None
+
+    def get(self):
+        if not self.done:
+            self.value, self.done = self.fn(), True
+        return self.value
+
+
+def _line_widths(z: np.ndarray | None, width: float, minimum: float, start: float, end: float,
+                 zrange: "_Lazy | None" = None) -> "float | _Widths":
+    """A constant width, or the reduced widths of canonical depth ``z`` (evaluated at the edge pixels only).
+
+    ``end <= start``: the frame's own nearest and farthest surface (``zrange``).
+    No depth, ``minimum >= 1`` or ``width <= 0``: the constant width.
+    """
+    if minimum >= 1.0 or width <= 0 or z is None:
+        return width
+    if end <= start:
+        rng = (zrange or _Lazy(lambda: _finite_range(z))).get()
+        if rng is None:
+            return width
+        start, end = rng
+        if end <= start:
+            return width
+    return _Widths.reduced(z, width, start=start, end=end, minimum=minimum)
+
+
+def _coverage_of(edges: np.ndarray, width: "float | _Widths", aa: str) -> _Coverage:
+    """Sparse line coverage of a uint8 (0/255) or bool mask with a width (constant or reduced), any size."""
+    on8 = edges.view(np.uint8) if edges.dtype == bool else edges
+    if on8.size <= _TINY:  # OpenCV reads tiny arrays as scalars: line_coverage pads them
+        if isinstance(width, _Widths):
+            width = _reduce(width.z, *width.args)
+        return _Coverage.of(line_coverage(on8 > 0, width=width, aa=aa))
+    spec = width if isinstance(width, _Widths) else _Widths.of(width, on8.shape)
+    return _coverage(on8, spec, aa)
+
+
+def _over_planes(planes: np.ndarray, cov: "np.ndarray | _Coverage", color: Sequence[float]) -> np.ndarray:
+    """Line colour over ``(4, H, W)`` planes with coverage, in place, touching only covered pixels (as :func:`draw_lines`)."""
+    sp = cov if isinstance(cov, _Coverage) else _Coverage.of(np.asarray(cov, np.float32))
+    if sp.idx.size:
+        c = np.clip(sp.val, 0.0, 1.0) * np.float32(color[3])
+        with np.errstate(invalid="ignore", over="ignore"):  # a beauty holding inf stays non-finite
+            for k in range(4):
+                pv = planes[k].reshape(-1)
+                v = pv[sp.idx]
+                if k < 3:
+                    pv[sp.idx] = v + (np.float32(color[k]) - v) * c
+                else:
+                    pv[sp.idx] = v + c * (1 - v)
+    return planes
+
+
+def _combine(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return 1.0 - (1.0 - a) * (1.0 - b)
+
+
+def _combine_sparse(a: _Coverage, b: _Coverage) -> np.ndarray:
+    """``1 - (1 - a)(1 - b)`` of two sparse coverages as a dense plane, computed only where either covers."""
+    out = np.zeros(a.shape, np.float32)
+    flat = out.reshape(-1)
+    if a.idx.size:
+        flat[a.idx] = _combine(a.val, np.float32(0.0))
+    if b.idx.size:
+        av = np.zeros(b.idx.shape, np.float32)  # a's coverage at b's pixels
+        if a.idx.size:
+            pos = np.minimum(np.searchsorted(a.idx, b.idx), a.idx.size - 1)
+            hit = a.idx[pos] == b.idx
+            av[hit] = a.val[pos[hit]]
+        flat[b.idx] = _combine(av, b.val)
+    return out
+
+
+def _image_planes(rgba) -> list[np.ndarray] | None:
+    """The 1, 3 or 4 ``(H, W)`` planes of an image given as an array or a sequence of planes (views, no copy)."""
+    if rgba is None:
+        return None
+    if isinstance(rgba, (list, tuple)):
+        planes = [np.asarray(p) for p in rgba]
+    else:
+        a = np.asarray(rgba)
+        if a.ndim == 2:
+            a = a[..., None]
+        if a.ndim != 3:
+            raise ParamError(f"rgba must be (H, W), (H, W, C) or a list of planes, got shape {a.shape}")
+        planes = [a[..., k] for k in range(a.shape[2])]
+    if len(planes) not in (1, 3, 4) or any(p.ndim != 2 or p.shape != planes[0].shape for p in planes):
+        raise ParamError(f"rgba must have 1, 3 or 4 channels of one (H, W) shape, got "
+                         f"{[tuple(p.shape) for p in planes]}")
+    return planes
+
+
+def _rgb_of(planes: list[np.ndarray]) -> np.ndarray:
+    """``(H, W, 3)`` colour of an image's planes (a grey image repeated), for :func:`color_edges`."""
+    return np.dstack(planes[:3] if len(planes) >= 3 else planes * 3)
+
+
+def _rgba_planar(planes: list[np.ndarray] | None, shape: tuple[int, int] | None,
+                 background: Sequence[float]) -> np.ndarray:
+    """A new ``(4, H, W)`` float32 copy of an image's planes (alpha 1 when it has none), or ``background``."""
+    if planes is None:
+        assert shape is not None
+        out = np.empty((4,) + tuple(shape), np.float32)
+        out[:] = np.asarray(background, np.float32)[:, None, None]
+        return out
+    n = len(planes)
+    h, w = planes[0].shape
+    out = np.empty((4, h, w), np.float32)
+    for i in range(3):
+        out[i] = planes[i if n > 1 else 0]
+    if n == 4:
+        out[3] = planes[3]
+    else:
+        out[3] = 1.0
+    return out
+
+
+def _color4(value, what: str) -> list[float]:
+    c = [float(x) for x in np.asarray(value, np.float64).reshape(-1)]
+    if len(c) == 3:
+        c.append(1.0)
+    if len(c) != 4 or not all(math.isfinite(x) for x in c):
+        raise ParamError(f"{what} must be 3 or 4 finite numbers (RGBA), got {value!r}")
+    return c
+
+
+def _detect_lines8(shape: tuple[int, int], *, depth: np.ndarray | None, normals, ids: np.ndarray | None,
+                   rgb: np.ndarray | None, vn_normals, view, perspective: bool, operator: str,
+                   depth_threshold: float, normal_threshold: float, use_depth: bool, use_normal: bool,
+                   use_id: bool, use_vn: bool, vn_threshold: float, vn_lower: float, use_color: bool,
+                   color_threshold: float,
+                   zrange: _Lazy | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Outer and inner edge masks (0/255 uint8) and the V·N band coverage (None when off) of :func:`outline`.
+
+    ``depth``: canonical (background +inf, no NaN); ``normals``: three planes
+    in any space (creases); ``ids``: the raw id plane (NaN is 0);
+    ``vn_normals``: camera-space planes for V·N. With the ``neighbour``
+    operator the depth steps are found once for the depth edges and the far
+    side that creases are kept off, and id edges are decided only where the
+    id changes (sparse), with their background test at those pixels.
+
+    Raises
+    ------
+    ChannelError
+        None of the enabled detectors has its input.
+    """
+    h, w = shape
+    fast = operator == "neighbour" and h * w > _TINY
+    outer = np.zeros((h, w), np.uint8)
+    inner = np.zeros((h, w), np.uint8)
+    vn = None
+    used = False
+    far = None
+    zmax = None
+    if zrange is None:
+        zrange = _Lazy(lambda: _finite_range(depth))
+    if fast and depth is not None:
+        rng = zrange.get()
+        zmax = rng[1] if rng is not None else None
+    if use_depth and depth is not None:
+        if fast:
+            outer, far = _depth_steps8(depth, depth_threshold, zmax)
+        else:
+            outer[depth_edges(depth, threshold=depth_threshold, operator=operator, background="inf",
+                              perspective=perspective) > 0] = 255
+        used = True
+    if use_normal and normals is not None:
+        if fast:
+            e8 = _normal_edges8(normals, normal_threshold)[0]
+            if depth is not None:
+                if far is None:
+                    far = _depth_steps8(depth, depth_threshold, zmax)[1]
+                cv2.bitwise_and(e8, cv2.bitwise_not(far), dst=e8)
+            inner = e8
+        else:
+            e = normal_edges(normals, threshold=normal_threshold, operator=operator)
+            if depth is not None:
+                e[far_side(depth, threshold=depth_threshold, background="inf")] = 0.0
+            inner[e > 0] = 255
+        used = True
+    if use_id and ids is not None:
+        if depth is not None and h * w > _TINY:
+            on_bg, off_bg = _id_edge_split(ids, depth)
+            outer.reshape(-1)[on_bg] = 255
+            inner.reshape(-1)[off_bg] = 255
+        else:
+            clean = np.nan_to_num(ids, nan=0.0)
+            ide = id_edges(clean, depth=depth, background="inf") > 0
+            if depth is not None:
+                bg = _background_adjacent(depth)
+            else:
+                zero = np.rint(clean) == 0
+                bg = np.zeros((h, w), bool)
+                bg[:, :-1] |= zero[:, 1:]
+                bg[:, 1:] |= zero[:, :-1]
+                bg[:-1] |= zero[1:]
+                bg[1:] |= zero[:-1]
+            outer[ide & bg] = 255
+            inner[ide & ~bg] = 255
+        used = True
+    vnn = vn_normals if vn_normals is not None else normals
+    if use_vn and vnn is not None:
+        vn = silhouette_edges(vnn, view, threshold=vn_threshold, softness=0.5, lower=vn_lower)
+    if use_color and rgb is not None:
+        inner[color_edges(rgb, threshold=color_threshold, operator=operator) > 0] = 255
+        used = True
+    if not used:
+        from ..errors import ChannelError
+
+        raise ChannelError("line detection needs depth, normals or ids (with its use_* knob on), "
+                           "or an image with use_color")
+    inner &= ~outer
+    return outer, inner, vn
+
+
+def _outline_layers(shape, rgb, *, depth, normals, ids, vn_normals, view, perspective, lines, min_pixels, width,
+                    inner_scale, color, inner_color, aa, reduction_min, reduction_start, reduction_end,
+                    **detect) -> tuple[_Coverage, _Coverage, bool, np.ndarray | None]:
+    """(outer coverage, inner coverage, same style, V·N band) of :func:`outline`: detection and widths."""
+    zrange = _Lazy(lambda: _finite_range(depth)) if depth is not None else None
+    outer, inner, vn = _detect_lines8(shape, depth=depth, normals=normals, ids=ids, rgb=rgb, vn_normals=vn_normals,
+                                      view=view, perspective=perspective, zrange=zrange, **detect)
+    if min_pixels > 1:
+        drop = _speckles(cv2.bitwise_or(outer, inner) if outer.size > _TINY else outer | inner, min_pixels)
+        if drop is not None:
+            outer.reshape(-1)[drop] = 0
+            inner.reshape(-1)[drop] = 0
+    if lines == "outer":
+        inner[:] = 0
+    elif lines == "inner":
+        outer[:] = 0
+        vn = None
+    w_out = _line_widths(depth, width, reduction_min, reduction_start, reduction_end, zrange)
+    w_in = _line_widths(depth, width * inner_scale, reduction_min, reduction_start, reduction_end, zrange)
+    same = inner_scale == 1.0 and inner_color == color
+    if same:
+        cov_o = _coverage_of(outer | inner, w_out, aa)
+        cov_i = _Coverage(cov_o.shape)
+    else:
+        cov_o = _coverage_of(outer, w_out, aa)
+        cov_i = _coverage_of(inner, w_in, aa)
+    if vn is not None:
+        cov_o = _Coverage.of(np.maximum(cov_o.dense(), vn))
+    return cov_o, cov_i, same, vn
+
+
+def _outline_args(depth, normals, ids, depth_background, far, vn_normals, view, kw: dict) -> dict:
+    """Checked and normalised inputs of :func:`outline` / :func:`outline_coverage`."""
+    for name, choices in (("lines", OUTLINE_LINES), ("aa", AA_MODES), ("operator", EDGE_OPERATORS)):
+        if kw[name] not in choices:
+            raise ParamError(f"{name} must be one of {', '.join(choices)}, got {kw[name]!r}")
+    if not (kw["width"] >= 0 and math.isfinite(kw["width"])):
+        raise ParamError(f"width must be >= 0 pixels, got {kw['width']}")
+    if not (kw["inner_scale"] >= 0 and math.isfinite(kw["inner_scale"])):
+        raise ParamError(f"inner_scale must be >= 0, got {kw['inner_scale']}")
+    if not (isinstance(kw["min_pixels"], (int, np.integer)) and kw["min_pixels"] >= 0):
+        raise ParamError(f"min_pixels must be an integer >= 0, got {kw['min_pixels']!r}")
+    if not 0 <= kw["reduction_min"] <= 1:
+        raise ParamError(f"reduction_min must be in [0, 1], got {kw['reduction_min']}")
+    if not (math.isfinite(kw["reduction_start"]) and math.isfinite(kw["reduction_end"])):
+        raise ParamError(f"reduction_start/end must be finite, got {kw['reduction_start']}, {kw['reduction_end']}")
+    if not (kw["depth_threshold"] > 0 and math.isfinite(kw["depth_threshold"])):
+        raise ParamError(f"depth_threshold must be > 0, got {kw['depth_threshold']}")
+    if not 0 < kw["normal_threshold"] < 180:
+        raise ParamError(f"normal_threshold must be in (0, 180) degrees, got {kw['normal_threshold']}")
+    kw["color"] = _color4(kw["color"], "color")
+    kw["inner_color"] = kw["color"] if kw["inner_color"] is None else _color4(kw["inner_color"], "inner_color")
+    shape = None
+    z = None
+    if depth is not None:
+        z = _canonical(_check_2d("depth", depth), depth_background, far)
+        if z.dtype != np.float32:
+            z = z.astype(np.float32)
+        shape = z.shape
+    planes = None if normals is None else _normal_planes(normals)
+    vplanes = None if vn_normals is None else _normal_planes(vn_normals)
+    idp = None if ids is None else _check_2d("ids", ids)
+    for name, s in (("normals", None if planes is None else planes[0].shape),
+                    ("vn_normals", None if vplanes is None else vplanes[0].shape),
+                    ("ids", None if idp is None else idp.shape)):
+        if s is not None:
+            if shape is not None and s != shape:
+                raise ParamError(f"{name} has shape {s}, the other inputs {shape}")
+            shape = s
+    return {"z": z, "planes": planes, "vplanes": vplanes, "ids": idp, "shape": shape,
+            "view": view if view is not None else (0.0, 0.0, 1.0)}
+
+
+def _outline_call(rgb, a: dict, kw: dict, perspective: bool):
+    if a["shape"] is None:
+        from ..errors import ChannelError
+
+        raise ChannelError("line detection needs depth, normals or ids (with its use_* knob on), "
+                           "or an image with use_color")
+    return _outline_layers(a["shape"], rgb, depth=a["z"], normals=a["planes"], ids=a["ids"],
+                           vn_normals=a["vplanes"], view=a["view"], perspective=perspective, **kw)
+
+
+def outline(rgba, *, depth: np.ndarray | None = None, normals=None, ids: np.ndarray | None = None,
+            depth_background: str | float = "auto", far: float | None = None, perspective: bool = True,
+            view=None, vn_normals=None, operator: str = "neighbour", depth_threshold: float = 0.05,
+            normal_threshold: float = 40.0, use_depth: bool = True, use_normal: bool = True, use_id: bool = True,
+            use_vn: bool = False, vn_threshold: float = 0.15, vn_lower: float = 0.0, use_color: bool = False,
+            color_threshold: float = 0.1, lines: str = "all", min_pixels: int = 0, width: float = 2.0,
+            inner_scale: float = 1.0, color=(0.0, 0.0, 0.0, 1.0), inner_color=None, aa: str = "fast",
+            reduction_min: float = 1.0, reduction_start: float = 0.0, reduction_end: float = 0.0,
+            background=(1.0, 1.0, 1.0, 1.0), return_coverage: bool = False):
+    """Depth + normal + id (+ V·N, colour) lines drawn over an image (seed §3.1, Fig. 10e): the Outline node.
+
+    *Outer* lines (silhouettes): depth steps (:func:`depth_edges`), id
+    boundaries with the background (:func:`id_edges`,
+    :func:`background_adjacent`) and the V·N band (:func:`silhouette_edges`,
+    eq 21–22). *Inner* lines: creases (:func:`normal_edges`, kept off the far
+    side of depth steps), id boundaries between objects, colour edges
+    (:func:`color_edges`). Specks under ``min_pixels`` are dropped
+    (:func:`despeckle`), the lines get their width (shrinking with depth
+    from ``reduction_start`` to ``reduction_end``, :func:`reduced_widths`),
+    are anti-aliased (:func:`line_coverage`) and composited over the image,
+    inner lines first (:func:`draw_lines`). Whichever of ``depth``,
+    ``normals`` and ``ids`` is given is used.
+
+    Parameters
+    ----------
+    rgba : ndarray, sequence of ndarray or None
+        The image: ``(H, W)`` grey, ``(H, W, 3)`` or ``(H, W, 4)`` linear
+        float, or its 1, 3 or 4 ``(H, W)`` planes (avoids a copy); alpha 1
+        when it has none. None: the lines are drawn on ``background``.
+        Not modified.
+    depth : ndarray, optional
+        ``(H, W)`` depth along the view axis, any float dtype.
+    normals : ndarray or sequence of 3 ndarray, optional
+        ``(H, W, 3)`` normals or their three planes, in any space for the
+        creases; camera space for ``use_vn`` (else give ``vn_normals``).
+    ids : ndarray, optional
+        ``(H, W)`` object ids (integers as floats; NaN is 0, 0 the background).
+    depth_background : str or float
+        Background policy of ``depth`` (:func:`~npr_comp.ops.depth.canonical_depth`).
+    far : float, optional
+        Far distance of the ``"far"`` policy.
+    perspective : bool
+        Perspective camera (the ``laplacian`` depth operator uses inverse depth).
+    view : ndarray or sequence of 3 float, optional
+        View vectors for ``use_vn``: ``(H, W, 3)`` (:func:`npr_comp.camera.view_vectors`)
+        or one vector; default orthographic ``(0, 0, 1)``.
+    vn_normals : ndarray or sequence of 3 ndarray, optional
+        Camera-space normals for ``use_vn`` when ``normals`` are in another
+        space (world-space normals give the same creases).
+    operator, depth_threshold, normal_threshold, color_threshold
+        The detectors' operator (one of :data:`EDGE_OPERATORS`), relative
+        depth jump (> 0), crease angle in degrees (0, 180) and colour
+        difference (> 0).
+    use_depth, use_normal, use_id, use_vn, use_color : bool
+        Which detectors run (each needs its input; V·N needs normals).
+    vn_threshold, vn_lower : float
+        The V·N band ``vn_lower <= V·N <= vn_threshold`` (eq 22; the seed's
+        lower bound is 0, so back-facing normals are not silhouette).
+    lines : str
+        ``all``, ``outer`` or ``inner`` (:data:`OUTLINE_LINES`).
+    min_pixels : int
+        Drop edge components of fewer pixels (8-connected); 0: keep all.
+    width : float
+        Outer line width in pixels (>= 0); inner lines ``width * inner_scale``.
+    inner_scale : float
+        Inner line width as a fraction of ``width``, >= 0.
+    color, inner_color : sequence of 3 or 4 float
+        Line colours, linear RGBA; ``inner_color`` None: ``color``.
+    aa : str
+        Anti-aliasing, one of :data:`AA_MODES`.
+    reduction_min : float
+        Fraction of the width kept at ``reduction_end`` and beyond, in
+        [0, 1] (1: no reduction; needs ``depth``).
+    reduction_start, reduction_end : float
+        Depths (world units) where the width starts / stops shrinking;
+        ``end <= start``: this frame's nearest and farthest surface (which
+        changes from frame to frame when objects move).
+    background : sequence of 4 float
+        RGBA under the lines when ``rgba`` is None.
+    return_coverage : bool
+        Also return the lines' total coverage.
+
+    Returns
+    -------
+    ndarray or tuple of ndarray
+        ``(H, W, 4)`` float32 RGBA (a view of a channel-planar buffer), and
+        with ``return_coverage`` the ``(H, W)`` float32 coverage in [0, 1]
+        (``1 - (1 - outer)(1 - inner)``). NaN/inf in the AOVs make no line;
+        those in ``rgba`` stay where no line covers them.
+
+    Raises
+    ------
+    ChannelError
+        None of the enabled detectors has its input.
+    ParamError
+        A knob out of range or inputs of different shapes.
+
+    Examples
+    --------
+    >>> z = np.full((6, 8), np.inf, np.float32); z[1:5, 2:6] = 2.0
+    >>> out = outline(np.ones((6, 8, 3), np.float32), depth=z, width=1, aa="none")
+    >>> out.shape, out[..., 0].astype(int)[2].tolist()
+    ((6, 8, 4), [1, 1, 0, 1, 1, 0, 1, 1])
+    """
+    kw = dict(operator=operator, depth_threshold=depth_threshold, normal_threshold=normal_threshold,
+              use_depth=use_depth, use_normal=use_normal, use_id=use_id, use_vn=use_vn, vn_threshold=vn_threshold,
+              vn_lower=vn_lower, use_color=use_color, color_threshold=color_threshold, lines=lines,
+              min_pixels=min_pixels, width=width, inner_scale=inner_scale, color=color, inner_color=inner_color,
+              aa=aa, reduction_min=reduction_min, reduction_start=reduction_start, reduction_end=reduction_end)
+    a = _outline_args(depth, normals, ids, depth_background, far, vn_normals, view, kw)
+    bgc = _color4(background, "background")
+    img = _image_planes(rgba)
+    if img is not None:
+        if a["shape"] is not None and img[0].shape != a["shape"]:
+            raise ParamError(f"rgba is {img[0].shape}, the AOVs {a['shape']}")
+        a["shape"] = img[0].shape
+    rgb = _rgb_of(img) if use_color and img is not None else None
+    cov_o, cov_i, same, _ = _outline_call(rgb, a, kw, perspective)
+    # the output buffer only now, after the detectors' temporaries are freed (fewer fresh pages)
+    planes = _rgba_planar(img, a["shape"], bgc)
+    if not same:
+        _over_planes(planes, cov_i, kw["inner_color"])
+    _over_planes(planes, cov_o, kw["color"])
+    out = planes.transpose(1, 2, 0)
+    if not return_coverage:
+        return out
+    return out, (cov_o.dense() if same else _combine_sparse(cov_o, cov_i))
+
+
+def outline_coverage(*, depth: np.ndarray | None = None, normals=None, ids: np.ndarray | None = None,
+                     rgb: np.ndarray | None = None, depth_background: str | float = "auto",
+                     far: float | None = None, perspective: bool = True, view=None, vn_normals=None,
+                     operator: str = "neighbour", depth_threshold: float = 0.05, normal_threshold: float = 40.0,
+                     use_depth: bool = True, use_normal: bool = True, use_id: bool = True, use_vn: bool = False,
+                     vn_threshold: float = 0.15, vn_lower: float = 0.0, use_color: bool = False,
+                     color_threshold: float = 0.1, lines: str = "all", min_pixels: int = 0, width: float = 2.0,
+                     inner_scale: float = 1.0, color=(0.0, 0.0, 0.0, 1.0), inner_color=None, aa: str = "fast",
+                     reduction_min: float = 1.0, reduction_start: float = 0.0,
+                     reduction_end: float = 0.0) -> np.ndarray:
+    """The coverage of :func:`outline`'s lines, without drawing them (the Outline node with ``draw`` off).
+
+    Parameters are those of :func:`outline`; ``rgb`` (``(H, W)`` or
+    ``(H, W, C)`` linear colour) is only read for ``use_color``. As there,
+    outer and inner lines of different styles (``inner_scale`` other than 1,
+    or ``inner_color`` other than ``color``) are measured separately and
+    combined as ``1 - (1 - outer)(1 - inner)``; lines of one style are
+    measured together. The result equals ``outline(...,
+    return_coverage=True)[1]`` for the same knobs.
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` float32 coverage in [0, 1].
+
+    Examples
+    --------
+    >>> z = np.full((6, 8), np.inf, np.float32); z[1:5, 2:6] = 2.0
+    >>> outline_coverage(depth=z, width=1, aa="none").astype(int)[2].tolist()
+    [0, 0, 1, 0, 0, 1, 0, 0]
+    """
+    kw = dict(operator=operator, depth_threshold=depth_threshold, normal_threshold=normal_threshold,
+              use_depth=use_depth, use_normal=use_normal, use_id=use_id, use_vn=use_vn, vn_threshold=vn_threshold,
+              vn_lower=vn_lower, use_color=use_color, color_threshold=color_threshold, lines=lines,
+              min_pixels=min_pixels, width=width, inner_scale=inner_scale, color=color, inner_color=inner_color,
+              aa=aa, reduction_min=reduction_min, reduction_start=reduction_start, reduction_end=reduction_end)
+    a = _outline_args(depth, normals, ids, depth_background, far, vn_normals, view, kw)
+    c = None
+    if use_color and rgb is not None:
+        c = np.asarray(rgb)
+        if a["shape"] is None:
+            a["shape"] = c.shape[:2]
+        elif c.shape[:2] != a["shape"]:
+            raise ParamError(f"rgb is {c.shape[:2]}, the AOVs {a['shape']}")
+    cov_o, cov_i, same, _ = _outline_call(c, a, kw, perspective)
+    return cov_o.dense() if same else _combine_sparse(cov_o, cov_i)

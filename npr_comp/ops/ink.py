@@ -546,17 +546,22 @@ def ink_view_gradient(view) -> np.ndarray:
 def ink_silhouettes(normals, view=None, *, threshold: float = 0.3, texture: np.ndarray | None = None,
                     tone: float = 0.0, softness: float = 0.0, antialias: bool = True,
                     valid: np.ndarray | None = None, max_width: float = 0.0,
-                    view_gradient: np.ndarray | None = None) -> np.ndarray:
+                    view_gradient: np.ndarray | None = None, lower: float = 0.0) -> np.ndarray:
     """Silhouettes from ``edge = V·N`` through the 1D edge texture (seed §4.2, eq 21-22, Fig. 38).
 
-    A pixel lies on a silhouette when ``edge <= threshold`` (eq 22);
-    negative values (normals interpolated past the contour) clamp to the
-    texture's left end, so they are silhouette too. With ``antialias`` the
-    texture is box-filtered over the pixel's footprint in ``edge``, its
-    screen-space derivative (the smaller one-sided difference per axis, not
-    across invalid pixels): the analytic equivalent of the seed's
-    multi-sampling. Only pixels whose footprint reaches the part of the
-    texture that is not paper are looked up; the rest are 1 exactly.
+    A pixel lies on a silhouette when ``lower <= edge <= threshold``: eq 22's
+    band is ``0 <= V·N <= threshold``, so ``lower`` defaults to 0 and
+    back-facing or flipped normals (``V·N < 0``) are paper, not ink. A
+    negative ``lower`` lets normals interpolated slightly past the contour
+    count (``-1``: every ``V·N`` up to the threshold, the texture's left end
+    extended). With ``antialias`` the texture is box-filtered over the
+    pixel's footprint in ``edge``, its screen-space derivative (the smaller
+    one-sided difference per axis, not across invalid pixels): the analytic
+    equivalent of the seed's multi-sampling. The cut at ``lower`` is hard,
+    on the pixel's own ``edge``: at a true contour ``V·N`` falls to 0 where
+    the surface ends, and a footprint reaching below 0 there must not thin
+    the line. Only pixels whose footprint reaches the part of the texture
+    that is not paper are looked up; the rest are 1 exactly.
 
     Parameters
     ----------
@@ -587,6 +592,9 @@ def ink_silhouettes(normals, view=None, *, threshold: float = 0.3, texture: np.n
     view_gradient : ndarray, optional
         ``(H, W)`` float32 :func:`ink_view_gradient` of ``view`` (computed
         when needed and not given).
+    lower : float
+        Lower bound of the silhouette band in ``V·N``, in [-1, 1] and at
+        most ``threshold`` (default texture): pixels below it are paper.
 
     Returns
     -------
@@ -595,9 +603,11 @@ def ink_silhouettes(normals, view=None, *, threshold: float = 0.3, texture: np.n
 
     Examples
     --------
-    >>> n = np.zeros((1, 3, 3), np.float32); n[0, 0] = (1, 0, 0); n[0, 1] = (0, 0, 1)
-    >>> ink_silhouettes(n, antialias=False).tolist()
-    [[0.0, 1.0, 1.0]]
+    >>> n = np.zeros((1, 4, 3), np.float32); n[0, 0] = (1, 0, 0); n[0, 1] = (0, 0, 1); n[0, 3] = (0, 0.6, -0.8)
+    >>> ink_silhouettes(n, antialias=False).tolist()   # the flipped normal (V·N = -0.8) is paper
+    [[0.0, 1.0, 1.0, 1.0]]
+    >>> ink_silhouettes(n, antialias=False, lower=-1).tolist()
+    [[0.0, 1.0, 1.0, 0.0]]
     """
     nx, ny, nz = _planes3("normals", normals)
     if view is None:
@@ -625,6 +635,8 @@ def ink_silhouettes(normals, view=None, *, threshold: float = 0.3, texture: np.n
             raise ParamError(f"valid is {valid.shape}, normals are {e.shape}")
     tex = ink_edge_texture(threshold=threshold, tone=tone, softness=softness) if texture is None else \
         np.asarray(texture, np.float32).ravel()
+    if not -1.0 <= lower <= 1.0 or (texture is None and not lower <= threshold):  # also refuses NaN
+        raise ParamError(f"lower must be in [-1, 1] and at most threshold ({threshold}), got {lower}")
     max_width = _nonneg("max_width", max_width, 1e6)
     h, w = e.shape
     # Texels up to `reach` differ from the right end (paper); a pixel whose
@@ -646,6 +658,9 @@ def ink_silhouettes(normals, view=None, *, threshold: float = 0.3, texture: np.n
         else:
             cand = e < reach
     cand &= valid
+    if lower > -1.0:  # -1: nothing is below the band
+        with np.errstate(invalid="ignore"):
+            cand &= e >= np.float32(lower)
     g = None
     if max_width > 0:
         assert fp is not None
@@ -1031,6 +1046,7 @@ def ink_wash(
     texture_size: int = 256,
     shade_blur: float = 0.04,
     silhouette_threshold: float = 0.3,
+    silhouette_lower: float = 0.0,
     line_tone: float = 0.0,
     line_softness: float = 0.0,
     antialias: bool = True,
@@ -1110,6 +1126,8 @@ def ink_wash(
         units, in [0, 1] (0: hard steps).
     silhouette_threshold : float
         The ``V·N`` threshold of eq 22, in [0, 1] (:func:`ink_silhouettes`).
+    silhouette_lower : float
+        The band's lower bound in ``V·N`` (eq 22's 0; :func:`ink_silhouettes`'s ``lower``).
     line_tone : float
         Value of the lines (0 = full ink), in [0, 1]; V·N and boundary lines.
     line_softness : float
@@ -1239,7 +1257,7 @@ def ink_wash(
         if use_view_normal:
             sil = ink_silhouettes(un, view, threshold=silhouette_threshold, tone=line_tone, softness=line_softness,
                                   antialias=antialias, valid=valid, max_width=max_line_width,
-                                  view_gradient=view_gradient)
+                                  view_gradient=view_gradient, lower=silhouette_lower)
         lines = None
         if want_lines:
             lines = future.result() if future is not None else lines_job()

@@ -339,11 +339,26 @@ def stroke_turn(e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
 def stroke_class(turn: np.ndarray, *, angle: float = 15.0) -> np.ndarray:
     """Lake's stroke choice (seed §3.1, eq 3): leftward (-1), straight (0) or rightward (+1).
 
-    Eq 3 compares the product of an edge with its successor against
-    ``±cos(d)``; we read it as a test on the signed turning angle ``θ``
-    between them (eq 3's ``E1·E2`` being ``sin θ`` when ``E2`` is taken as
-    the successor's normal): ``θ >= d`` gives the leftward texture,
-    ``θ <= -d`` the rightward one, anything in between the straight one.
+    The test: ``θ >= angle`` gives the leftward texture, ``θ <= -angle`` the
+    rightward one, anything in between the straight one, where ``θ`` is the
+    signed turning angle from an edge ``E1`` to its successor ``E2``
+    (:func:`stroke_turn`, positive for a left turn on screen).
+
+    How this maps to eq 3. As printed, eq 3 compares ``E1·E2`` with
+    ``-cos(d)`` (leftward at or below it) and ``cos(d)`` (rightward at or
+    above it). Read literally, for unit edges ``E1·E2 = cos θ``, which is
+    even in ``θ``: it cannot tell a left turn from a right one (it would call
+    every gentle turn ``|θ| <= d`` "rightward" and only near-reversals
+    "leftward"). The reading that makes the cases a left/right choice is the
+    2D cross product in pixel coordinates (rows growing downwards),
+    ``E1 × E2 = -sin θ``: then ``E1 × E2 <= -cos(d)`` is ``sin θ >= cos(d)``,
+    i.e. ``θ >= 90° - d``, and ``>= cos(d)`` is ``θ <= -(90° - d)``. So this
+    function's ``angle`` is ``90° - d`` in eq 3's terms (the default 15°
+    is eq 3's ``d = 75°``); we test the angle itself because it is the
+    quantity an artist sets ("turns sharper than 15°"). The two readings
+    differ only for hairpins sharper than ``180° - angle``, where ``sin θ``
+    falls below ``cos(d)`` again: eq 3 would call them straight, this
+    function leftward/rightward.
 
     Parameters
     ----------
@@ -351,7 +366,8 @@ def stroke_class(turn: np.ndarray, *, angle: float = 15.0) -> np.ndarray:
         float signed turning angles in degrees (positive = left), any shape
         (``(S,)`` per stroke), see :func:`stroke_turn`.
     angle : float
-        The threshold ``d`` in degrees, in [0, 180].
+        The turning-angle threshold in degrees, in [0, 180] (``90° - d``
+        of eq 3, see above).
 
     Returns
     -------
@@ -447,7 +463,7 @@ def plan_strokes(mask: np.ndarray, *, stroke_length: float = 24.0, angle: float 
     stroke_length : float
         Arc length of a stroke, pixels, >= 2.
     angle : float
-        Eq 3's threshold ``d``, degrees.
+        Turning-angle threshold, degrees (eq 3's ``90° - d``: see :func:`stroke_class`).
     overlap : float
         Fraction of a stroke shared with the next, in [0, 0.9].
     smoothing : float
@@ -593,7 +609,7 @@ def curvature_strokes(mask: np.ndarray, *, stroke_length: float = 24.0, width: f
     width : float
         Stroke thickness, pixels, > 0.
     angle : float
-        Eq 3's threshold ``d``, degrees, in [0, 180].
+        Turning-angle threshold, degrees, in [0, 180] (eq 3's ``90° - d``: see :func:`stroke_class`).
     bow : float
         Lateral bow of the leftward/rightward strokes, pixels, >= 0.
     overlap : float

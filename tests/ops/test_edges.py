@@ -547,3 +547,141 @@ def test_silhouette_edges_with_all_normals_valid_and_view_vectors():
     v = np.zeros((4, 5, 3), np.float32)
     v[..., 0] = 1.0  # looking along x: every pixel on the band
     assert silhouette_edges(n, v, threshold=0.2).all()
+
+
+# --- review fixes: eq 22's lower bound, NMS of the filter depth operators, the outline op ----------
+def test_silhouette_lower_bound_is_the_seeds_zero():
+    """Eq 22 is 0 <= V·N <= threshold: back-facing / flipped normals are not silhouette unless lower < 0."""
+    flipped = np.zeros((20, 30, 3), np.float32)
+    flipped[..., 2] = -1.0  # a normal AOV of the wrong sign: V·N = -1 everywhere
+    assert not silhouette_edges(flipped, threshold=0.2).any()
+    assert not silhouette_edges(flipped, threshold=0.2, softness=0.5).any()
+    assert silhouette_edges(flipped, threshold=0.2, lower=-1).all()  # the old reading
+    n = np.zeros((1, 5, 3), np.float32)
+    n[0, :, 2] = (0.5, 0.1, 0.0, -0.05, -0.3)  # V·N per pixel
+    n[0, :, 0] = np.sqrt(1 - n[0, :, 2] ** 2)
+    assert silhouette_edges(n, threshold=0.2).tolist() == [[0, 1, 1, 0, 0]]
+    assert silhouette_edges(n, threshold=0.2, lower=-0.1).tolist() == [[0, 1, 1, 1, 0]]
+    for bad in (0.2, 0.5, -1.5, np.nan):
+        with pytest.raises(ParamError, match="lower must be in"):
+            silhouette_edges(n, threshold=0.2, lower=bad)
+
+
+def test_silhouette_lower_bound_on_a_flipped_perspective_sphere():
+    from npr_comp.camera import view_vectors
+    from npr_comp.testing import sphere_scene
+
+    planes, cam = sphere_scene(90, 160)
+    n = np.dstack([planes["N.X"], planes["N.Y"], planes["N.Z"]])
+    v = view_vectors((90, 160), cam)
+    fg = np.isfinite(planes["Z"])
+    ring = silhouette_edges(n, v, threshold=0.3)
+    assert 0 < ring[fg].mean() < 0.3  # a band at the rim
+    assert not silhouette_edges(-n, v, threshold=0.3).any()  # every V·N < 0: nothing
+    assert silhouette_edges(-n, v, threshold=0.3, lower=-1)[fg].all()
+
+
+@pytest.mark.parametrize("op", ["sobel", "scharr"])
+def test_filter_depth_edges_are_thinned_like_neighbour_on_a_sphere(op):
+    """Non-maximum suppression among near-side pixels: one pixel wide at the rim, 8-adjacent to the background."""
+    import cv2
+
+    from npr_comp.testing import sphere_scene
+
+    for h, w in ((90, 160), (270, 480)):
+        z = sphere_scene(h, w)[0]["Z"]
+        bg = ~np.isfinite(z)
+        adj8 = ~bg & (cv2.dilate(bg.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
+        e = depth_edges(z, operator=op) > 0
+        ref = depth_edges(z, operator="neighbour") > 0
+        assert not (e & ~adj8).any()  # 88 of 396 pixels were not, before NMS
+        assert background_adjacent(z)[~e].sum() == 0  # the whole silhouette is kept
+        assert e.sum() <= 1.05 * ref.sum()
+
+
+@pytest.mark.parametrize("op", ["sobel", "scharr"])
+def test_filter_depth_nms_is_not_suppressed_by_a_steep_far_side(op):
+    """The far side of a step may respond more (a steep slope behind it): the near pixel stays the edge."""
+    z = np.full((9, 12), 2.0, np.float32)
+    z[:, 5:] = 3.0 * np.exp(0.3 * np.arange(7, dtype=np.float32))  # far, and getting farther fast
+    e = depth_edges(z, operator=op, threshold=0.05)
+    assert e[:, 4].all()  # the near side of the step
+    assert not e[:, :4].any()
+
+
+def _boxes(h=24, w=32):
+    z = np.full((h, w), np.inf, np.float32)
+    z[4:20, 4:16] = 2.0
+    z[6:18, 18:28] = 3.0
+    ids = np.where(np.isfinite(z), 1.0, 0.0).astype(np.float32)
+    ids[:, 17:] *= 2
+    n = np.zeros((h, w, 3), np.float32)
+    n[..., 2] = 1.0
+    n[4:20, 10:16] = (1.0, 0.0, 0.0)  # a crease at columns 9|10
+    return z, n, ids
+
+
+def test_outline_op_outer_inner_and_coverage():
+    from npr_comp.ops.edges import outline, outline_coverage
+
+    z, n, ids = _boxes()
+    rgb = np.full(z.shape + (3,), 0.5, np.float32)
+    before = rgb.copy()
+    out, cov = outline(rgb, depth=z, normals=n, ids=ids, width=1, aa="none", inner_color=(1, 0, 0, 1),
+                       return_coverage=True)
+    assert out.shape == z.shape + (4,) and out.dtype == np.float32
+    assert np.array_equal(rgb, before)  # the input is not modified
+    assert (out[..., 3] == 1).all()  # RGB in: alpha 1
+    outer = (out[..., 0] == 0) & (cov == 1)
+    inner = (out[..., 0] == 1) & (out[..., 1] == 0)
+    assert outer[4:20, 4].all() and outer[6:18, 27].all()  # silhouettes, on the objects
+    assert inner[5:19, 9].all() and not inner[:, 4].any()  # the crease, in the inner colour
+    assert np.array_equal(cov, outline_coverage(depth=z, normals=n, ids=ids, width=1, aa="none",
+                                                inner_color=(1, 0, 0, 1)))
+    assert np.array_equal(cov > 0, outer | inner)
+    only = outline(rgb, depth=z, normals=n, ids=ids, width=1, aa="none", lines="outer")
+    assert (only[..., 0][5:19, 9] == 0.5).all()
+    # no image: the lines over the background colour; grey and planar inputs
+    paper = outline(None, depth=z, width=1, aa="none", background=(1, 1, 1, 1))
+    assert set(np.unique(paper[..., 0]).tolist()) == {0.0, 1.0}
+    grey = outline(rgb[..., 0], depth=z, width=1, aa="none")
+    planar = outline([rgb[..., 0]] * 3 + [np.ones(z.shape, np.float32)], depth=z, width=1, aa="none")
+    assert np.array_equal(grey, planar)
+
+
+def test_outline_op_depth_policies_and_reduction():
+    from npr_comp.ops.edges import outline_coverage
+
+    z, n, ids = _boxes()
+    ref = outline_coverage(depth=z, normals=n, ids=ids, aa="exact", width=3)
+    assert np.array_equal(outline_coverage(depth=np.where(np.isfinite(z), z, 0).astype(np.float32), normals=n,
+                                           ids=ids, aa="exact", width=3), ref)  # background 0 under 'auto'
+    assert np.array_equal(outline_coverage(depth=z * 1000, normals=n, ids=ids, aa="exact", width=3), ref)
+    ref = outline_coverage(depth=z, normals=n, ids=ids, aa="fast", width=3)
+    thin = outline_coverage(depth=z, normals=n, ids=ids, aa="fast", width=3, reduction_min=0.2,
+                            reduction_start=2.0, reduction_end=3.0)
+    assert thin.sum() < ref.sum()  # the far box's lines thinned
+    left = np.s_[:, :16]
+    assert np.array_equal(thin[left], ref[left])  # the near box (at start) keeps its width
+
+
+def test_outline_op_bad_input():
+    from npr_comp.errors import ChannelError
+    from npr_comp.ops.edges import outline
+
+    z, n, ids = _boxes()
+    rgb = np.ones(z.shape + (3,), np.float32)
+    with pytest.raises(ChannelError, match="needs depth, normals or ids"):
+        outline(rgb)
+    with pytest.raises(ChannelError):
+        outline(rgb, depth=z, use_depth=False)
+    for kw, msg in (({"aa": "blur"}, "aa must be one of"), ({"lines": "some"}, "lines must be one of"),
+                    ({"width": -1}, "width must be"), ({"reduction_min": 2}, "reduction_min"),
+                    ({"color": (1, 0)}, "color must be"), ({"normal_threshold": 0}, "normal_threshold"),
+                    ({"vn_lower": 0.5, "use_vn": True, "normals": n}, "lower must be")):
+        with pytest.raises(ParamError, match=msg):
+            outline(rgb, depth=z, **kw)
+    with pytest.raises(ParamError, match="shape"):
+        outline(rgb, depth=z, ids=ids[:, :-1])
+    with pytest.raises(ParamError, match="rgba is"):
+        outline(rgb[:, :-1], depth=z)

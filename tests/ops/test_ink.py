@@ -371,3 +371,25 @@ def test_parallel_lines_give_the_same_result():
                           ink_wash(n, (0.4, 0.6, 0.7), parallel=False, **kw))
     fb = dict(depth=planes["Z"], ids=planes["id"], use_view_normal=False)
     assert np.array_equal(ink_wash(n, (0, 0, 1), parallel=True, **fb), ink_wash(n, (0, 0, 1), parallel=False, **fb))
+
+
+def test_silhouette_lower_bound_flipped_normals_are_paper():
+    """Eq 22's band is 0 <= V·N <= threshold: V·N < 0 (flipped / back-facing normals) is not ink by default."""
+    flipped = np.zeros((30, 40, 3), np.float32)
+    flipped[..., 2] = -1.0
+    for aa in (False, True):
+        assert (ink_silhouettes(flipped, antialias=aa) == 1).all()
+        assert (ink_silhouettes(flipped, antialias=aa, lower=-1) == 0).all()
+    planes, cam = sphere_scene(90, 160)
+    n = np.dstack([planes["N.X"], planes["N.Y"], planes["N.Z"]])
+    v = view_vectors((90, 160), cam)
+    fg = np.isfinite(planes["Z"])
+    ring = ink_silhouettes(n, v, valid=fg)
+    assert (ring < 0.5).sum() > 50
+    assert (ink_silhouettes(-n, v, valid=fg) == 1).all()
+    # at a true contour V·N falls to 0: the default lower bound leaves the ring exactly as lower=-1 draws it
+    assert np.array_equal(ring, ink_silhouettes(n, v, valid=fg, lower=-1))
+    with pytest.raises(ParamError, match="lower"):
+        ink_silhouettes(n, v, valid=fg, threshold=0.3, lower=0.4)
+    with pytest.raises(ParamError, match="lower"):
+        ink_silhouettes(n, v, valid=fg, lower=-2)

@@ -220,3 +220,28 @@ def test_shake_bad_input():
         shake_contours(np.zeros((4, 4)), copies=0)
     with pytest.raises(ParamError, match="light"):
         shake_contours(np.zeros((4, 4)), light=2)
+
+
+def test_stroke_class_is_eq3_read_as_a_cross_product():
+    """``angle`` is 90° − d: stroke_class agrees with eq 3 on E1 × E2 (pixel coordinates) vs ±cos(d)."""
+    rng = np.random.default_rng(3)
+    a1, a2 = rng.uniform(-np.pi, np.pi, (2, 2000))
+    e1 = np.stack([np.cos(a1), np.sin(a1)], -1)
+    e2 = np.stack([np.cos(a2), np.sin(a2)], -1)
+    cross = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    turn = stroke_turn(e1, e2)
+    for d in (60.0, 75.0, 85.0):
+        angle = 90.0 - d
+        eq3 = np.where(cross <= -np.cos(np.radians(d)), -1, np.where(cross >= np.cos(np.radians(d)), 1, 0))
+        ours = stroke_class(turn, angle=angle)
+        ok = np.abs(turn) <= 180.0 - angle - 1e-6  # hairpins beyond it: eq 3 says straight, we do not
+        margin = np.abs(np.abs(cross) - np.cos(np.radians(d))) > 1e-9
+        assert np.array_equal(ours[ok & margin], eq3[ok & margin])
+        hairpin = (np.abs(turn) > 180.0 - angle + 1e-6)
+        assert (eq3[hairpin] == 0).all() and (ours[hairpin] != 0).all()
+    # the literal dot product cannot tell left from right: the same for a turn and its mirror
+    left, right = np.array([1.0, -1.0]) / np.sqrt(2), np.array([1.0, 1.0]) / np.sqrt(2)
+    east = np.array([1.0, 0.0])
+    assert np.dot(east, left) == np.dot(east, right)
+    assert stroke_class(stroke_turn(east, left), angle=15).item() == -1  # leftward
+    assert stroke_class(stroke_turn(east, right), angle=15).item() == 1  # rightward

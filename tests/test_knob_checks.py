@@ -1,0 +1,76 @@
+"""Knob checks at validation time (``npr-comp validate``, ``Graph.from_dict``): light directions, ramps.
+
+Every node with a ``light_direction`` (or InkWash's ``light``) knob refuses anything but ``[]`` or
+3 finite numbers not all zero; every ``ramp`` knob refuses unknown presets and malformed stops.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from npr_comp.errors import GraphError
+from npr_comp.graph import Graph
+from npr_comp.registry import registry
+
+
+def _doc(op: str, params: dict) -> dict:
+    nt = registry()[op]
+    inputs = {nt.inputs[0].name: "r"} if nt.inputs else {}
+    return {"version": 1, "nodes": {"r": {"op": "Read", "params": {"file": "x.####.exr"}},
+                                    "n": {"op": op, "inputs": inputs, "params": params}},
+            "outputs": {"main": "n"}}
+
+
+def _ops_with(name: str, type_: str) -> list[str]:
+    return sorted(op for op, nt in registry().items() if any(p.name == name and p.type == type_ for p in nt.params))
+
+
+LIGHT_OPS = [(op, "light_direction") for op in _ops_with("light_direction", "floats")] + \
+            [(op, "light") for op in _ops_with("light", "floats")]
+RAMP_OPS = _ops_with("ramp", "json")
+
+
+def test_the_nodes_with_light_and_ramp_knobs():
+    names = {op for op, _ in LIGHT_OPS}
+    assert {"CelShade", "Decaudin", "SpecularRamp", "Pencil", "InkWash", "ApplyShadow", "Smoke"} <= names
+    assert {"CelShade", "SpecularRamp", "Smoke"} <= set(RAMP_OPS)
+
+
+@pytest.mark.parametrize("op,knob", LIGHT_OPS)
+@pytest.mark.parametrize("bad", [[0, 0, 0], [1, 2], [1, 2, 3, 4], [float("nan"), 0, 1], [float("inf"), 0, 1]])
+def test_light_direction_must_be_three_finite_numbers_not_all_zero(op, knob, bad):
+    with pytest.raises(GraphError, match=f"nodes.n.params.{knob}: expected \\[\\]"):
+        Graph.from_dict(_doc(op, {knob: bad}))
+
+
+@pytest.mark.parametrize("op,knob", LIGHT_OPS)
+def test_light_direction_accepts_empty_and_a_direction(op, knob):
+    Graph.from_dict(_doc(op, {knob: []}))
+    Graph.from_dict(_doc(op, {knob: [-0.709, -0.497, 0.5]}))
+
+
+@pytest.mark.parametrize("op", RAMP_OPS)
+@pytest.mark.parametrize("bad,msg", [("nope", "unknown ramp preset 'nope'"), ([[0, "red"]], "colour"),
+                                     ([[0.5, 1.0], [0.2, 0.0]], "non-decreasing"), ([], "non-empty list"),
+                                     ([[0, 1, "cubic"]], "interpolation")])
+def test_ramp_knobs_are_parsed_at_validation(op, bad, msg):
+    with pytest.raises(GraphError, match=msg):
+        Graph.from_dict(_doc(op, {"ramp": bad}))
+
+
+@pytest.mark.parametrize("op", RAMP_OPS)
+def test_ramp_knobs_accept_presets_and_stops(op):
+    Graph.from_dict(_doc(op, {"ramp": "lake"}))
+    Graph.from_dict(_doc(op, {"ramp": [[0, 0.2], [0.5, [1, 1, 1]]]}))
+    Graph.from_dict(_doc(op, {"ramp": None}))
+
+
+def test_validate_command_reports_the_knob(tmp_path, capsys):
+    import json
+
+    from npr_comp.cli import main
+
+    p = tmp_path / "g.json"
+    p.write_text(json.dumps(_doc("CelShade", {"light_direction": [0, 0, 0]})))
+    assert main(["validate", str(p)]) != 0
+    assert "light_direction" in capsys.readouterr().err
