@@ -5,7 +5,7 @@ floats, zip) written once under benchmarks/out/. Each configuration runs in a fr
 (`npr-comp run --profile`), so peak memory (ru_maxrss of that process and its children) is its
 own. Targets (issue 2): compute <= 25 % of read + write; -j 2 >= 1.7x the throughput of -j 1.
 
-Usage: python benchmarks/outline.py [--frames N] [--repeat R]
+Usage: python benchmarks/outline.py [--frames N] [--repeat R]   (defaults: 48 frames, best of 3)
 """
 
 from __future__ import annotations
@@ -60,20 +60,19 @@ def run(pattern: str, frames: int, jobs: int) -> dict:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--frames", type=int, default=8)
-    ap.add_argument("--repeat", type=int, default=2, help="Runs per configuration (best kept).")
+    ap.add_argument("--frames", type=int, default=48)
+    ap.add_argument("--repeat", type=int, default=3, help="Runs per configuration, interleaved (best kept).")
     a = ap.parse_args()
     OUT.mkdir(parents=True, exist_ok=True)
     pattern = make_input(a.frames)
-    rows = {}
-    for jobs in (1, 2):
-        best = None
-        for _ in range(a.repeat):
+    rows: dict[int, dict] = {}
+    for _ in range(a.repeat):  # interleaved, so slow phases of the shared machine hit both
+        for jobs in (1, 2):
             r = run(pattern, a.frames, jobs)
-            if best is None or r["wall"] < best["wall"]:
-                best = r
-        rows[jobs] = best
-    print(f"outline.json, 1920x1080, {a.frames} frames (half-float EXR in, 8-bit PNG out); seconds per frame")
+            if jobs not in rows or r["wall"] < rows[jobs]["wall"]:
+                rows[jobs] = r
+    print(f"outline.json, 1920x1080, {a.frames} frames (half-float EXR in, 8-bit PNG out); seconds per frame, "
+          f"best of {a.repeat} interleaved runs; wall includes process start-up")
     print(f"{'jobs':>4} {'read':>7} {'compute':>8} {'write':>7} {'wall/frame':>10} {'frames/s':>9} {'peak MB':>8}")
     for jobs, r in rows.items():
         print(f"{jobs:>4} {r['read']:7.3f} {r['compute']:8.3f} {r['write']:7.3f} {r['wall'] / a.frames:10.3f} "

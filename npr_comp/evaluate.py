@@ -42,7 +42,7 @@ from . import registry as reg
 from .errors import GraphError, NodeError, NprError
 from .graph import Graph, _ref_node
 from .image import ROLES, Image
-from .parallel import main_not_reimported
+from .parallel import main_not_reimported, process_context, tune_allocator
 
 __all__ = ["Plan", "NodeEvent", "Evaluator", "RunReport", "run_frames", "evaluate"]
 
@@ -430,6 +430,7 @@ def _set_threads(threads: int | None) -> None:
 
 def _worker_init(doc: dict[str, Any], source: str | None, outputs: list[str] | None,
                  threads: int | None, log_level: int) -> None:
+    tune_allocator()
     logging.getLogger("npr_comp").setLevel(log_level)
     _set_threads(threads)
     g = Graph.from_dict(doc, source=source)
@@ -504,6 +505,7 @@ def run_frames(
     total = len(frames)
     outs = list(outputs) if outputs is not None else None
     cpus = os.cpu_count() or 1
+    tune_allocator()
     if jobs <= 1 or total <= 1:
         timer = _Timer()
         ev = Evaluator(graph, release=True, callbacks=[timer, *callbacks])
@@ -519,11 +521,10 @@ def run_frames(
                 on_frame(f, i + 1, total)
         report.op_seconds = timer.op_seconds
     else:
-        import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
         threads = max(1, cpus // jobs)
-        ctx = mp.get_context("spawn")
+        ctx = process_context()
         src = str(graph.source) if graph.source else None
         init = (graph.to_dict(), src, outs, threads, logging.getLogger("npr_comp").level)
         done = 0

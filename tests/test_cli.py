@@ -81,7 +81,9 @@ def test_skip_bad_frames_goes_on_and_lists_them(tmp_path, seq, capsys):
     assert len(list((tmp_path / "out").iterdir())) == 2
 
 
-def test_parallel_frames_identical_pixels(tmp_path, seq):
+@pytest.mark.parametrize("method", ["spawn", "fork"])
+def test_parallel_frames_identical_pixels(tmp_path, seq, method, monkeypatch):
+    monkeypatch.setenv("NPR_COMP_START_METHOD", method)
     g1 = outline_graph(tmp_path, seq, "j1/o.####.exr")
     assert main(["run", str(g1), "--frames", "1-4", "-q"]) == 0
     assert main(["run", str(g1), "--frames", "1-4", "-j", "2", "-q", "--output", str(tmp_path / "j2/o.####.exr")]) == 0

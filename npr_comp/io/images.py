@@ -10,6 +10,7 @@ NaN**. Float outputs (32-bit TIFF, EXR) stay linear.
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -140,9 +141,10 @@ def write_image(
     ----------
     path : str or path-like
         Output file; missing directories are created.
-    pixels : ndarray
+    pixels : ndarray or sequence of ndarray
         ``(H, W)`` or ``(H, W, C)`` linear values, ``C`` in 1..4 (grey,
-        grey+alpha, RGB, RGBA). EXR channels are named ``Y`` / ``Y,A`` /
+        grey+alpha, RGB, RGBA); or a list of ``C`` ``(H, W)`` planes (no
+        interleaved float copy is made for 8-bit output). EXR channels are named ``Y`` / ``Y,A`` /
         ``R,G,B`` / ``R,G,B,A``.
     bits : int, optional
         Bit depth (see the table).
@@ -175,6 +177,17 @@ def write_image(
     bits = default if bits is None else int(bits)
     if bits not in allowed:
         raise ParamError(f"{path}: {ext} supports {', '.join(map(str, allowed))} bits, got {bits}")
+    if isinstance(pixels, (list, tuple)):
+        planes = [np.asarray(p, np.float32) for p in pixels]
+        if not planes or not 1 <= len(planes) <= 4 or any(p.ndim != 2 or p.shape != planes[0].shape for p in planes):
+            raise ParamError(f"pixels as planes must be 1 to 4 (H, W) arrays of one shape, got {[np.shape(p) for p in planes]}")
+        drop = ext in (".jpg", ".jpeg") and len(planes) in (2, 4)
+        planes = planes[:-1] if drop else planes
+        if (srgb is None or srgb) and bits == 8:  # the common display case: no (H, W, C) float copy
+            _write_oiio(path, _to_uint8_srgb(planes, _alpha_index(len(planes))), "uint8",
+                        _alpha_index(len(planes)), True, compression)
+            return
+        pixels = np.stack(planes, axis=-1)
     a = _as_hwc(pixels)
     if ext in (".jpg", ".jpeg") and a.shape[2] in (2, 4):
         a = a[:, :, : a.shape[2] - 1]  # drop alpha: JPEG has none
@@ -210,7 +223,7 @@ _SRGB8_STEPS = 65535
 _srgb8_lut: np.ndarray | None = None
 
 
-def _to_uint8_srgb(a: np.ndarray, alpha: int | None) -> np.ndarray:
+def _to_uint8_srgb(a: np.ndarray | Sequence[np.ndarray], alpha: int | None) -> np.ndarray:
     """sRGB-encode and quantise to 8 bits through a 65536-entry table.
 
     Linear values are clipped to [0, 1] (NaN -> 0) and quantised to 1/65535
@@ -222,11 +235,13 @@ def _to_uint8_srgb(a: np.ndarray, alpha: int | None) -> np.ndarray:
     if _srgb8_lut is None:
         lin = np.arange(_SRGB8_STEPS + 1, dtype=np.float64) / _SRGB8_STEPS
         _srgb8_lut = np.rint(np.clip(srgb_encode(lin), 0.0, 1.0) * 255.0).astype(np.uint8)
-    h, w, c = a.shape
+    planes = list(a) if isinstance(a, (list, tuple)) else [a[..., i] for i in range(a.shape[2])]
+    h, w = planes[0].shape
+    c = len(planes)
     out = np.empty((h, w, c), np.uint8)
     t = np.empty((h, w), np.float32)
     for i in range(c):
-        np.fmax(a[..., i], 0.0, out=t)  # fmax/fmin drop NaN: NaN -> 0
+        np.fmax(planes[i], 0.0, out=t)  # fmax/fmin drop NaN: NaN -> 0
         np.fmin(t, 1.0, out=t)
         if i == alpha:
             np.multiply(t, 255.0, out=t)

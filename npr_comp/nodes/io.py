@@ -294,6 +294,5 @@ def write(ctx: Context, image: Image, *, file: str, channels: list[str], pixel_t
             write_exr(path, planes, pixel_type=types, compression=compression, attributes=attrs,
                       display_origin=image.meta.display_origin)
     else:
-        pix = np.stack([planes[n] for n in names], axis=-1) if len(names) > 1 else planes[names[0]]
-        write_image(path, pix, bits=bits or None, srgb=None if srgb == "auto" else srgb == "on")
+        write_image(path, [planes[n] for n in names], bits=bits or None, srgb=None if srgb == "auto" else srgb == "on")
     return image
