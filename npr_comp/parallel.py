@@ -77,27 +77,30 @@ def tune_allocator() -> bool:
 
 
 def process_context() -> "multiprocessing.context.BaseContext":
-    """The multiprocessing context for frame workers: ``fork`` when it is safe, else ``spawn``.
+    """The multiprocessing context for frame workers: ``spawn`` unless overridden.
 
-    Forking starts workers instantly (they inherit the imported modules and
-    the parsed graph), but a process that already runs native threads
-    (OpenCV's or OpenEXR's pools after it has processed images, Mesa's after
-    an OpenGL context) can deadlock in a forked child. So ``fork`` is used
-    only on Linux while this process has a single thread (checked in
-    ``/proc/self/task``, which also sees native threads), as it does when
-    ``npr-comp run`` starts; otherwise ``spawn``. ``NPR_COMP_START_METHOD``
-    (``fork``/``spawn``/``forkserver``) overrides the choice.
+    ``fork`` would start workers faster (they would inherit the imported
+    modules and the parsed graph), but by the time frames run the process
+    already has native threads (OpenBLAS's pool from importing NumPy, OpenCV's
+    and OpenEXR's pools, Mesa's after an OpenGL context), and a child forked
+    from a threaded process can deadlock on a lock one of those threads held.
+    ``spawn`` costs about half a second per worker, once per run.
+    ``NPR_COMP_START_METHOD`` (``fork``/``spawn``/``forkserver``) overrides the
+    choice, at the caller's risk for ``fork``.
+
+    Returns
+    -------
+    multiprocessing.context.BaseContext
+        The context to build the worker pool with.
+
+    Examples
+    --------
+    >>> import os
+    >>> "NPR_COMP_START_METHOD" in os.environ or process_context().get_start_method() == "spawn"
+    True
     """
     import multiprocessing
     import os
 
     forced = os.environ.get("NPR_COMP_START_METHOD")
-    if forced:
-        return multiprocessing.get_context(forced)
-    if sys.platform.startswith("linux"):
-        try:
-            if len(os.listdir("/proc/self/task")) == 1:
-                return multiprocessing.get_context("fork")
-        except OSError:
-            pass
-    return multiprocessing.get_context("spawn")
+    return multiprocessing.get_context(forced or "spawn")

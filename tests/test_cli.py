@@ -81,20 +81,24 @@ def test_skip_bad_frames_goes_on_and_lists_them(tmp_path, seq, capsys):
     assert len(list((tmp_path / "out").iterdir())) == 2
 
 
-@pytest.mark.parametrize("method", ["spawn", "fork"])
-def test_parallel_frames_identical_pixels(tmp_path, seq, method, monkeypatch):
-    monkeypatch.setenv("NPR_COMP_START_METHOD", method)
-    g1 = outline_graph(tmp_path, seq, "j1/o.####.exr")
-    assert main(["run", str(g1), "--frames", "1-4", "-q"]) == 0
-    assert main(["run", str(g1), "--frames", "1-4", "-j", "2", "-q", "--output", str(tmp_path / "j2/o.####.exr")]) == 0
+def _assert_same_frames(a_dir: Path, b_dir: Path) -> None:
     from npr_comp.io.exr import read_exr
 
     for f in range(1, 5):
-        a = read_exr(tmp_path / f"j1/o.{f:04d}.exr")
-        b = read_exr(tmp_path / f"j2/o.{f:04d}.exr")
+        a = read_exr(a_dir / f"o.{f:04d}.exr")
+        b = read_exr(b_dir / f"o.{f:04d}.exr")
         assert a.keys() == b.keys()
         for k in a:
             assert np.array_equal(a[k], b[k], equal_nan=True)
+
+
+def test_parallel_frames_identical_pixels_spawn(tmp_path, seq, monkeypatch):
+    # The default start method; fork is never used by default (see process_context).
+    monkeypatch.delenv("NPR_COMP_START_METHOD", raising=False)
+    g1 = outline_graph(tmp_path, seq, "j1/o.####.exr")
+    assert main(["run", str(g1), "--frames", "1-4", "-q"]) == 0
+    assert main(["run", str(g1), "--frames", "1-4", "-j", "2", "-q", "--output", str(tmp_path / "j2/o.####.exr")]) == 0
+    _assert_same_frames(tmp_path / "j1", tmp_path / "j2")
 
 
 def test_user_errors_are_one_line_no_traceback(tmp_path, seq, capsys):
