@@ -641,10 +641,10 @@ def camera_positions(
         b = arg[1] - np.multiply.outer(v, arg[3])  # (H, 4)
         a0, a1, a2, a3 = (a[None, :, k] for k in range(4))
         b0, b1, b2, b3 = (b[:, None, k] for k in range(4))
-        ra = -(a2 * zc + a3)
-        rb = -(b2 * zc + b3)
         det = a0 * b1 - a1 * b0
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore"):  # background (inf) depth gives NaN, set below
+            ra = -(a2 * zc + a3)
+            rb = -(b2 * zc + b3)
             out[..., 0] = (ra * b1 - a1 * rb) / det
             out[..., 1] = (a0 * rb - ra * b0) / det
     elif mode == "ortho":

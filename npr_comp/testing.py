@@ -81,8 +81,9 @@ def sphere_scene(
         tt = np.where(hit, b - np.sqrt(np.maximum(disc, 0)), np.inf)
         closer = hit & (tt > 0) & (tt < best)
         best = np.where(closer, tt, best)
-        p = d * tt[..., None]
-        n = (p - c) / r
+        with np.errstate(invalid="ignore"):  # misses are inf; they are masked out by `closer`
+            p = d * tt[..., None]
+            n = (p - c) / r
         normal = np.where(closer[..., None], n, normal)
         ids = np.where(closer, oid, ids)
         albedo = np.where(closer[..., None], alb, albedo)
