@@ -35,7 +35,6 @@ from collections.abc import Mapping, Sequence
 
 import cv2
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
 
 from ..errors import ParamError
 from .depth import canonical_depth
@@ -246,6 +245,8 @@ def ink_shading_texture(*, size: int = 256, thresholds: Sequence[float] = EQ19_T
     blur = _nonneg("blur", blur, 1.0)
     tex = ink_quantize((np.arange(size) + 0.5) / size, thresholds=thresholds, levels=levels).astype(np.float64)
     if blur > 0:
+        from scipy.ndimage import gaussian_filter1d  # imported on use: SciPy costs CLI start-up
+
         tex = gaussian_filter1d(tex, sigma=blur * size, mode="nearest", truncate=4.0)
     return tex.astype(np.float32)
 

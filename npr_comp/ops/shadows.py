@@ -72,8 +72,6 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-import scipy.fft as sfft
-from scipy.special import gammaln
 
 from ..errors import ParamError
 
@@ -98,6 +96,13 @@ _F32_TINY = float(np.finfo(np.float32).tiny)
 _FFT_C = 2.0
 #: Elements per pixel x sample block in `exact` / `local` (bounded memory).
 _BLOCK = 1 << 17
+
+
+def _sfft():  # noqa: ANN202
+    """``scipy.fft``, imported on first use (SciPy costs every process's start-up ~0.2 s)."""
+    import scipy.fft
+
+    return scipy.fft
 
 
 def _workers() -> int:
@@ -193,6 +198,8 @@ def _check_tolerance(tolerance: float) -> float:
 
 def _log_c(p: float) -> float:
     """``log c_p``, ``c_p = sqrt(pi) Gamma((p-1)/2) / Gamma(p/2)`` (gammaln: no overflow for any p)."""
+    from scipy.special import gammaln
+
     return 0.5 * math.log(math.pi) + float(gammaln((p - 1.0) / 2.0) - gammaln(p / 2.0))
 
 
@@ -388,7 +395,7 @@ def _kernel_spectrum(mh: int, mw: int, kind: str, p: float, lo: float, hi: float
             kv = np.exp(-0.5 * p * (np.log(rs) - 2.0 * math.log(lo)))
         full = np.zeros((mh, mw))
         full[ia[sel[0]], ib[sel[1]]] = kv
-        return sfft.rfft2(full, workers=_workers()), float(np.sqrt(np.sum(kv * kv)))
+        return _sfft().rfft2(full, workers=_workers()), float(np.sqrt(np.sum(kv * kv)))
 
     return _SPECTRA.get(("band", mh, mw, kind, p, lo, hi), make)
 
@@ -399,7 +406,7 @@ def _band_size(n: int, hi: float) -> int:
     need = n + math.ceil(min(hi, 2 * n)) + 3
     size = need if need <= n + max(64, n // 4) else big
     size = n + max(64, n // 4) if size < big else big
-    return sfft.next_fast_len(int(min(size, big)), real=True)
+    return _sfft().next_fast_len(int(min(size, big)), real=True)
 
 
 def _band_edges(p: float, budget: float, r_end: float, n: int, r_start: float = 0.5,
@@ -470,15 +477,15 @@ def _fft_bands(m: _Matte, p: float, edges: list[float], acc: _LogAcc, dlo: np.nd
         mh, mw = _band_size(h, hi), _band_size(w, hi)
         if (mh, mw) not in specs:
             specs[(mh, mw)] = (
-                sfft.rfft2(m.bh.astype(np.float64), s=(mh, mw), workers=_workers()),
-                sfft.rfft2(m.bv.astype(np.float64), s=(mh, mw), workers=_workers()),
+                _sfft().rfft2(m.bh.astype(np.float64), s=(mh, mw), workers=_workers()),
+                _sfft().rfft2(m.bv.astype(np.float64), s=(mh, mw), workers=_workers()),
             )
         fh, fv = specs[(mh, mw)]
         kh, knh = _kernel_spectrum(mh, mw, "h", p, lo, hi)
         kv, knv = _kernel_spectrum(mh, mw, "v", p, lo, hi)
         spec = fh * kh
         spec += fv * kv
-        out = sfft.irfft2(spec, s=(mh, mw), workers=_workers(), overwrite_x=True)[:h, :w]
+        out = _sfft().irfft2(spec, s=(mh, mw), workers=_workers(), overwrite_x=True)[:h, :w]
         del spec
         log_scale = -p * math.log(lo)
         err = _FFT_C * _EPS * (nh * knh + nv * knv)
@@ -708,7 +715,7 @@ def _level_spectrum(mh: int, mw: int, p: float, gamma: float, top: bool) -> np.n
             k = np.where(win > 0, np.exp(-p * np.log(np.maximum(r, 1e-300) / gamma)), 0.0) * win
         full = np.zeros((mh, mw))
         full[np.ix_(ia, ib)] = k
-        return sfft.rfft2(full, workers=_workers()), float(np.sqrt(np.sum(k * k)))
+        return _sfft().rfft2(full, workers=_workers()), float(np.sqrt(np.sum(k * k)))
 
     return _SPECTRA.get(("level", mh, mw, p, gamma, top), make)
 
@@ -819,14 +826,14 @@ def _logS_multilevel(m: _Matte, p: float, tol: float, *, gamma: float | None = N
         lr, lc = src.shape
         is_top = lvl == top
         pad = 2 * _SPAN * gamma + 3
-        mh = sfft.next_fast_len(2 * lr if is_top else int(lr + pad), real=True)
-        mw = sfft.next_fast_len(2 * lc if is_top else int(lc + pad), real=True)
+        mh = _sfft().next_fast_len(2 * lr if is_top else int(lr + pad), real=True)
+        mw = _sfft().next_fast_len(2 * lc if is_top else int(lc + pad), real=True)
         src_norm = float(np.sqrt(np.sum(src * src)))
-        spec = sfft.rfft2(src, s=(mh, mw), workers=_workers())
+        spec = _sfft().rfft2(src, s=(mh, mw), workers=_workers())
         del src
         kspec, knorm = _level_spectrum(mh, mw, p, gamma, is_top)
         spec *= kspec
-        out = sfft.irfft2(spec, s=(mh, mw), workers=_workers(), overwrite_x=True)[:lr, :lc]
+        out = _sfft().irfft2(spec, s=(mh, mw), workers=_workers(), overwrite_x=True)[:lr, :lc]
         del spec
         hs = 1 << lvl
         err = _FFT_C * _EPS * src_norm * knorm
@@ -1121,12 +1128,12 @@ def _gaussian(d: np.ndarray, alpha: float) -> np.ndarray:
         g = cv2.getGaussianKernel(k, alpha, cv2.CV_32F)
         return cv2.sepFilter2D(d, cv2.CV_32F, g, g, borderType=cv2.BORDER_REFLECT)
     # DCT-II diagonalises convolution with the half-sample symmetric extension
-    c = sfft.dctn(d.astype(np.float64), type=2, norm="ortho", workers=_workers())
+    c = _sfft().dctn(d.astype(np.float64), type=2, norm="ortho", workers=_workers())
     fy = np.exp(-0.5 * (math.pi * alpha * np.arange(h) / h) ** 2)
     fx = np.exp(-0.5 * (math.pi * alpha * np.arange(w) / w) ** 2)
     c *= fy[:, None]
     c *= fx[None, :]
-    return sfft.idctn(c, type=2, norm="ortho", workers=_workers()).astype(np.float32)
+    return _sfft().idctn(c, type=2, norm="ortho", workers=_workers()).astype(np.float32)
 
 
 def shadow_transfer(d: np.ndarray, *, inflation: float | np.ndarray = 0.0, brightness: float | np.ndarray = 0.0,
