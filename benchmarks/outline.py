@@ -3,7 +3,8 @@
 Input: an analytic AOV sequence (npr_comp.testing: R,G,B,A, Z, N.*, id, shadow.sun as half
 floats, zip) written once under benchmarks/out/. Each configuration runs in a fresh process
 (`npr-comp run --profile`), so peak memory (ru_maxrss of that process and its children) is its
-own. Targets (issue 2): compute <= 25 % of read + write; -j 2 >= 1.7x the throughput of -j 1.
+own. "peak MB" is the largest single process's peak RSS (ru_maxrss); "all procs MB" the peak of
+the summed RSS of the process and its frame workers (sampled every 50 ms). Targets (issue 2): compute <= 25 % of read + write; -j 2 >= 1.7x the throughput of -j 1.
 
 Usage: python benchmarks/outline.py [--frames N] [--repeat R]   (defaults: 48 frames, best of 3)
 """
@@ -22,13 +23,48 @@ ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "out"
 
 CHILD = r"""
-import resource, sys, time, json
+import os, resource, sys, threading, time, json
 from npr_comp.cli import main
+
+PAGE = os.sysconf("SC_PAGE_SIZE")
+
+
+def tree_rss():
+    # resident memory of this process and its direct children (the frame workers), in bytes
+    me, total = os.getpid(), 0
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            with open(f"/proc/{d}/stat") as f:
+                ppid = int(f.read().rsplit(")", 1)[1].split()[1])
+            if int(d) == me or ppid == me:
+                with open(f"/proc/{d}/statm") as f:
+                    total += int(f.read().split()[1]) * PAGE
+        except (OSError, ValueError, IndexError):
+            pass
+    return total
+
+
+peak_total, stop = [0], threading.Event()
+
+
+def poll():
+    while not stop.is_set():
+        peak_total[0] = max(peak_total[0], tree_rss())
+        stop.wait(0.05)
+
+
+watcher = threading.Thread(target=poll, daemon=True)
+watcher.start()
 t0 = time.perf_counter()
 rc = main(sys.argv[1:])
 wall = time.perf_counter() - t0
+stop.set()
+watcher.join()
 peak = max(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
-print("BENCH " + json.dumps({"rc": rc, "wall": wall, "peak_mb": peak / 1024}), flush=True)
+print("BENCH " + json.dumps({"rc": rc, "wall": wall, "peak_mb": peak / 1024, "total_mb": peak_total[0] / 2**20}),
+      flush=True)
 """
 
 
@@ -73,10 +109,10 @@ def main() -> int:
                 rows[jobs] = r
     print(f"outline.json, 1920x1080, {a.frames} frames (half-float EXR in, 8-bit PNG out); seconds per frame, "
           f"best of {a.repeat} interleaved runs; wall includes process start-up")
-    print(f"{'jobs':>4} {'read':>7} {'compute':>8} {'write':>7} {'wall/frame':>10} {'frames/s':>9} {'peak MB':>8}")
+    print(f"{'jobs':>4} {'read':>7} {'compute':>8} {'write':>7} {'wall/frame':>10} {'frames/s':>9} {'peak MB':>8} {'all procs MB':>12}")
     for jobs, r in rows.items():
         print(f"{jobs:>4} {r['read']:7.3f} {r['compute']:8.3f} {r['write']:7.3f} {r['wall'] / a.frames:10.3f} "
-              f"{r['fps']:9.2f} {r['peak_mb']:8.0f}")
+              f"{r['fps']:9.2f} {r['peak_mb']:8.0f} {r['total_mb']:12.0f}")
     r1 = rows[1]
     ratio = r1["compute"] / (r1["read"] + r1["write"])
     speedup = rows[2]["fps"] / rows[1]["fps"]

@@ -190,17 +190,14 @@ def pencil(ctx: Context, image: Image, *, tone: str, light_direction: list[float
         if fg is not None:
             is_fg = np.isin(np.rint(get_ids(image)), np.asarray(fg, np.float32))
             t = np.where(is_fg, t, 1.0 - (1.0 - t) * np.float32(background_hatching)).astype(np.float32)
-    tam = ops.tonal_art_map(levels=levels, size=texture_size, seed=seed, stroke_length=min(stroke_length, texture_size),
-                            stroke_width=stroke_width, alpha_b=alpha_b, darkest=darkest,
-                            cross_levels=min(cross_levels, levels - 1))
-    normals = _screen_normals(ctx, image, direction)  # camera space, only where the strokes follow the form
-    phi = ops.hatch_angles(normals, (h, w), mode=direction if normals is not None else "screen", angle=angle)
-    hatch = ops.hatching(t, phi, tam, scale=scale, directions=directions, sqrt_adjust=sqrt_adjust, quantize=quantize)
-    hatch = np.where(surf, hatch, np.float32(1.0))
-    height = _paper(ctx, (h, w), paper, seed, paper_scale, paper_fibres)
-    pn = ops.pencil_paper_normals(height, strength=paper_bump)
-    c = ops.pencil_paper_interaction(hatch, phi, pn, alpha=alpha_p, graphite_only=paper_interaction == "graphite")
-    rgb = ops.pencil_composite(c, height, paper_color=paper_color[:3], pencil_color=pencil_color[:3], grain=grain)
+    rgb, c = ops.pencil_drawing(
+        t, normals=_screen_normals(ctx, image, direction),  # camera space, only where the strokes follow the form
+        valid=surf, paper=_paper(ctx, (h, w), paper, seed, paper_scale, paper_fibres), levels=levels,
+        sqrt_adjust=sqrt_adjust, quantize=quantize, alpha_b=alpha_b, stroke_length=stroke_length,
+        stroke_width=stroke_width, cross_levels=cross_levels, darkest=darkest, texture_size=texture_size,
+        scale=scale, direction=direction, angle=angle, directions=directions, paper_bump=paper_bump,
+        alpha_p=alpha_p, graphite_only=paper_interaction == "graphite", grain=grain,
+        paper_color=paper_color[:3], pencil_color=pencil_color[:3], seed=seed)
     rgba = np.empty((h, w, 4), np.float32)
     rgba[..., :3] = rgb
     rgba[..., 3] = 1.0

@@ -114,35 +114,15 @@ def spawn(ctx: Context, image: Image, *, light_direction: list[float], light_spa
     surf = surface_mask(image, planes)
     soft = ops.soft_cel_ramp(levels, gradient=gradient, pseudo_edges=pseudo_edges, edge_width=edge_width,
                              edge_color=edge_color[:3])
-    r = filtered_ramp(load_ramp(ctx, ramp, ramp_file, soft), filter, 0)
-    aa = aa_width if filter == "aa" else 0.0
     u = sh.n_dot(planes, lv)
     if shadows:
         s = shadow_plane(image, light)  # NaN: occluded
         if s is not None:
             u *= s
-    rgb = np.array(sample_ramp(r, u, aa_width=aa, valid=surf, channels=3))
-    mat = material_rgb(ctx, image, material, material_color)
-    if mat is not None:
-        rgb *= mat
-    if hatching != "none":
-        hr = ops.hatch_ramp(hatch_lines, limit=hatch_limit, width=hatch_width)
-        h1 = np.array(sample_ramp(hr, u, aa_width=aa, valid=surf, channels=3)[..., 0])
-        if hatching == "cross":
-            # second family: evenly spaced iso-lines of (N·L2 + 1) / 2 for a light rotated about the view axis
-            u2 = sh.n_dot(planes, _rotate_light(image, lv, hatch_angle))
-            u2 += np.float32(1.0)
-            u2 *= np.float32(0.5)
-            n2 = max(2, hatch_lines)
-            hr2 = ops.hatch_ramp(n2, limit=1.0, width=min(hatch_width, 0.5 / n2))
-            h2 = np.array(sample_ramp(hr2, u2, aa_width=aa, valid=surf, channels=3)[..., 0])
-            dark = u < np.float32(hatch_limit * 0.5)
-            h1 = np.where(dark, np.minimum(h1, h2), h1)
-        # iso-lines need a varying L·N: a flat face (constant L·N) gets no hatching instead of a solid ink fill
-        gy, gx = np.gradient(np.where(surf, u, np.float32(0.0)))
-        flat = np.hypot(gx, gy) < 1e-4
-        h1[flat] = 1.0
-        rgb *= h1[..., None]
+    u2 = sh.n_dot(planes, _rotate_light(image, lv, hatch_angle)) if hatching == "cross" else None
+    rgb = ops.spawn(u, valid=surf, ramp=load_ramp(ctx, ramp, ramp_file, soft), hatching=hatching,
+                    hatch_lines=hatch_lines, hatch_width=hatch_width, hatch_limit=hatch_limit, u_cross=u2,
+                    material=material_rgb(ctx, image, material, material_color), filter=filter, aa_width=aa_width)
     return finish(image, rgb, surf)
 
 

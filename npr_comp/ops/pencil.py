@@ -41,6 +41,7 @@ from ..errors import ParamError
 
 __all__ = [
     "HATCH_DIRECTIONS",
+    "pencil_drawing",
     "accumulate_stroke",
     "tonal_art_map",
     "pencil_levels",
@@ -714,3 +715,90 @@ def pencil_composite(tone: np.ndarray, paper: np.ndarray | None = None, *, paper
     shade = np.ones_like(c) if paper is None else 1.0 - np.float32(grain) * (1.0 - np.asarray(paper, np.float32))
     mix = gc[None, None, :] + (1.0 - gc)[None, None, :] * c[..., None]
     return (pc[None, None, :] * shade[..., None] * mix).astype(np.float32)
+
+
+def pencil_drawing(tone: np.ndarray, *, normals: np.ndarray | None = None, valid: np.ndarray | None = None,
+                   paper: np.ndarray | None = None, levels: int = 7, sqrt_adjust: bool = True,
+                   quantize: bool = False, alpha_b: float = 0.7, stroke_length: float = 40.0,
+                   stroke_width: float = 1.2, cross_levels: int = 2, darkest: float = 0.15,
+                   texture_size: int = 256, scale: float = 1.0, direction: str = "curvature", angle: float = 45.0,
+                   directions: int = 3, paper_scale: float = 1.0, paper_fibres: float = 0.5,
+                   paper_bump: float = 6.0, alpha_p: float = 0.35, graphite_only: bool = True,
+                   grain: float = 0.12, paper_color=(0.95, 0.93, 0.88), pencil_color=(0.1, 0.1, 0.12),
+                   seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """A whole pencil drawing from a tone image (seed §4.1, eq 16-17, Fig. 25-34), as the Pencil node draws it.
+
+    A tonal art map (:func:`tonal_art_map`, eq 16) hatches the tone
+    (:func:`hatching`), strokes following the direction field of
+    :func:`hatch_angles`; eq 17 couples the strokes with the paper's normal
+    map (:func:`pencil_paper_interaction`), and the graphite is laid over the
+    paper (:func:`pencil_composite`), which shows everywhere.
+
+    Parameters
+    ----------
+    tone : ndarray
+        ``(H, W)`` float32 decision parameter in [0, 1] (1 = white paper), e.g.
+        ``ambient + (1 - ambient) N·L``.
+    normals : ndarray, optional
+        ``(H, W, 3)`` camera-space normals for the form-following directions;
+        None: strokes keep the screen ``angle``.
+    valid : ndarray of bool, optional
+        ``(H, W)`` pixels that get hatching (surfaces); elsewhere bare paper.
+    paper : ndarray, optional
+        ``(H, W)`` paper height in [0, 1]; None: :func:`pencil_paper` with
+        ``seed``, ``paper_scale``, ``paper_fibres``.
+    levels, alpha_b, stroke_length, stroke_width, cross_levels, darkest, texture_size
+        The tonal art map (``stroke_length`` is capped at ``texture_size``
+        and ``cross_levels`` at ``levels - 1``).
+    sqrt_adjust, quantize, scale, directions
+        As in :func:`hatching`.
+    direction : str
+        One of :data:`HATCH_DIRECTIONS` (``screen`` without normals).
+    angle : float
+        Stroke angle offset in degrees.
+    paper_bump : float
+        Strength of the paper normal map (:func:`pencil_paper_normals`).
+    alpha_p : float
+        Eq 17's ``α_p``.
+    graphite_only : bool
+        Eq 17 only where there is graphite (True) or the seed's literal form.
+    grain, paper_color, pencil_color
+        As in :func:`pencil_composite` (linear RGB).
+    seed : int
+        Seed of the strokes and the procedural paper.
+
+    Returns
+    -------
+    rgb : ndarray
+        ``(H, W, 3)`` float32 linear RGB.
+    pencil_tone : ndarray
+        ``(H, W)`` float32 final pencil tone (1 = paper), after eq 17.
+
+    Examples
+    --------
+    >>> t = np.tile(np.linspace(0, 1, 16, dtype=np.float32), (16, 1))
+    >>> rgb, c = pencil_drawing(t, texture_size=32, stroke_length=12, direction="screen")
+    >>> rgb.shape, c.shape, bool(c[:, :4].mean() < c[:, -4:].mean())
+    ((16, 16, 3), (16, 16), True)
+    """
+    t = np.asarray(tone, np.float32)
+    if t.ndim != 2:
+        raise ParamError(f"tone must be (H, W), got shape {t.shape}")
+    h, w = t.shape
+    if valid is not None:
+        valid = np.asarray(valid, bool)
+        if valid.shape != t.shape:
+            raise ParamError(f"valid must be (H, W) like the tone {t.shape}, got shape {valid.shape}")
+        t = np.where(valid, t, np.float32(1.0)).astype(np.float32)
+    tam = tonal_art_map(levels=levels, size=texture_size, seed=seed, stroke_length=min(stroke_length, texture_size),
+                        stroke_width=stroke_width, alpha_b=alpha_b, darkest=darkest,
+                        cross_levels=min(cross_levels, levels - 1))
+    phi = hatch_angles(normals, (h, w), mode=direction if normals is not None else "screen", angle=angle)
+    hatch = hatching(t, phi, tam, scale=scale, directions=directions, sqrt_adjust=sqrt_adjust, quantize=quantize)
+    if valid is not None:
+        hatch = np.where(valid, hatch, np.float32(1.0))
+    height = pencil_paper((h, w), seed=seed, scale=paper_scale, fibres=paper_fibres) if paper is None else paper
+    pn = pencil_paper_normals(height, strength=paper_bump)
+    c = pencil_paper_interaction(hatch, phi, pn, alpha=alpha_p, graphite_only=graphite_only)
+    rgb = pencil_composite(c, height, paper_color=paper_color, pencil_color=pencil_color, grain=grain)
+    return rgb, c

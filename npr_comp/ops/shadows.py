@@ -1566,6 +1566,19 @@ def shadow_edge_aware_blur(d: np.ndarray, guide: np.ndarray, *, sigma: float, gu
     -------
     ndarray
         ``(H, W)`` float32.
+
+    Examples
+    --------
+    A step in ``d`` stays sharp where the guide has an edge at the same place,
+    and is smoothed where the guide is flat:
+
+    >>> d = np.zeros((1, 8), np.float32); d[0, :4] = 1
+    >>> g = np.zeros((1, 8), np.float32); g[0, 4:] = 1
+    >>> shadow_edge_aware_blur(d, g, sigma=4.0).round(2).tolist()
+    [[1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0]]
+    >>> flat = shadow_edge_aware_blur(d, np.zeros_like(g), sigma=4.0)
+    >>> bool(0.4 < flat[0, 3] < 0.6 and 0.4 < flat[0, 4] < 0.6)
+    True
     """
     d = np.asarray(d, np.float32)
     g = np.nan_to_num(np.asarray(guide, np.float32), nan=0.0, posinf=0.0, neginf=0.0)

@@ -14,11 +14,12 @@ import cv2
 import numpy as np
 
 from ..errors import ParamError
-from .ramps import Ramp, _color4
+from .ramps import RAMP_FILTERS, Ramp, _color4, filtered_ramp, sample_ramp
 
 __all__ = [
     "soft_cel_ramp",
     "hatch_ramp",
+    "spawn",
     "hellboy",
     "threshold_crossings",
     "ragged_coverage",
@@ -159,6 +160,115 @@ def hatch_ramp(lines: int = 6, *, limit: float = 0.55, width: float = 0.018, ink
         pos += [c - width / 2, c + width / 2]
         col += [ink, paper]
     return Ramp(tuple(pos), tuple(_color4(c, "hatch") for c in col), ("constant",) * len(pos))
+
+
+def spawn(
+    u: np.ndarray,
+    *,
+    valid: np.ndarray | None = None,
+    levels: Sequence[Any] = (0.22, 0.5, 0.78, 1.0),
+    gradient: float = 0.4,
+    pseudo_edges: bool = True,
+    edge_width: float = 0.02,
+    edge_color: Any = (0.0, 0.0, 0.0),
+    ramp: Ramp | None = None,
+    hatching: str = "none",
+    hatch_lines: int = 7,
+    hatch_width: float = 0.018,
+    hatch_limit: float = 0.5,
+    u_cross: np.ndarray | None = None,
+    material: np.ndarray | None = None,
+    filter: str = "aa",
+    aa_width: float = 1.0,
+) -> np.ndarray:
+    """McFarlane's Spawn look (Spindler et al.; seed §4.2.1, Fig. 46-47) from an intensity image.
+
+    Soft cel shading with pseudo edges (:func:`soft_cel_ramp` sampled at
+    ``u``), times the material colour, times ramp hatching (Fig. 47):
+    ``hatch_lines`` iso-``u`` ink lines below ``hatch_limit`` and, for
+    ``hatching="cross"``, a second family of iso-lines of
+    ``(u_cross + 1) / 2`` (the intensity of a second, rotated light) where
+    ``u < hatch_limit / 2``. A flat face (constant ``u``, gradient below
+    1e-4 per pixel) gets no hatching: iso-lines need a varying intensity.
+
+    Parameters
+    ----------
+    u : ndarray
+        ``(H, W)`` float32 intensity ``L·N`` (eq 24; times a shadow matte,
+        NaN where occluded counts as dark).
+    valid : ndarray of bool, optional
+        ``(H, W)`` surface pixels; elsewhere the ramp's background (black).
+    levels, gradient, pseudo_edges, edge_width, edge_color
+        The soft-cel ramp (:func:`soft_cel_ramp`).
+    ramp : Ramp, optional
+        Use this ramp instead of the generated soft-cel ramp.
+    hatching : {"none", "lines", "cross"}
+        Ramp hatching with pseudo edges.
+    hatch_lines : int
+        Number of hatching lines over ``[0, hatch_limit]``.
+    hatch_width : float
+        Hatching line width in ``L·N`` units.
+    hatch_limit : float
+        No hatching above this ``L·N``.
+    u_cross : ndarray, optional
+        ``(H, W)`` ``L·N`` of the cross-hatching light (required for ``"cross"``).
+    material : ndarray, optional
+        ``(H, W, 3)`` float32 linear RGB the bands multiply (an albedo).
+    filter : {"nearest", "linear", "aa"}
+        Ramp filtering (:data:`~npr_comp.ops.ramps.RAMP_FILTERS`).
+    aa_width : float
+        Band-edge width in pixels for ``filter="aa"``.
+
+    Returns
+    -------
+    ndarray
+        ``(H, W, 3)`` float32 linear RGB.
+
+    Examples
+    --------
+    >>> u = np.tile(np.linspace(0, 1, 8, dtype=np.float32), (2, 1))
+    >>> rgb = spawn(u, filter="nearest", pseudo_edges=False, hatching="lines", hatch_lines=2)
+    >>> rgb.shape, bool(rgb[0, 0, 0] <= rgb[0, -1, 0]), float(rgb[0, -1, 0])
+    ((2, 8, 3), True, 1.0)
+    """
+    if hatching not in ("none", "lines", "cross"):
+        raise ParamError(f"hatching must be one of none, lines, cross; got {hatching!r}")
+    if filter not in RAMP_FILTERS:
+        raise ParamError(f"filter must be one of {', '.join(RAMP_FILTERS)}; got {filter!r}")
+    u = np.asarray(u, np.float32)
+    if u.ndim != 2:
+        raise ParamError(f"u must be (H, W), got shape {u.shape}")
+    surf = np.ones(u.shape, bool) if valid is None else np.asarray(valid, bool)
+    if ramp is None:
+        ramp = soft_cel_ramp(levels, gradient=gradient, pseudo_edges=pseudo_edges, edge_width=edge_width,
+                             edge_color=edge_color)
+    r = filtered_ramp(ramp, filter, 0)
+    aa = aa_width if filter == "aa" else 0.0
+    rgb = np.array(sample_ramp(r, u, aa_width=aa, valid=surf, channels=3))
+    if material is not None:
+        rgb *= material
+    if hatching == "none":
+        return rgb
+    hr = hatch_ramp(hatch_lines, limit=hatch_limit, width=hatch_width)
+    h1 = np.array(sample_ramp(hr, u, aa_width=aa, valid=surf, channels=3)[..., 0])
+    if hatching == "cross":
+        if u_cross is None:
+            raise ParamError("hatching='cross' needs u_cross, the L·N of the cross-hatching light")
+        # second family: evenly spaced iso-lines of (N·L2 + 1) / 2 for a light rotated about the view axis
+        u2 = np.array(u_cross, np.float32)
+        u2 += np.float32(1.0)
+        u2 *= np.float32(0.5)
+        n2 = max(2, hatch_lines)
+        hr2 = hatch_ramp(n2, limit=1.0, width=min(hatch_width, 0.5 / n2))
+        h2 = np.array(sample_ramp(hr2, u2, aa_width=aa, valid=surf, channels=3)[..., 0])
+        dark = u < np.float32(hatch_limit * 0.5)
+        h1 = np.where(dark, np.minimum(h1, h2), h1)
+    # iso-lines need a varying L·N: a flat face (constant L·N) gets no hatching instead of a solid ink fill
+    gy, gx = np.gradient(np.where(surf, u, np.float32(0.0)))
+    flat = np.hypot(gx, gy) < 1e-4
+    h1[flat] = 1.0
+    rgb *= h1[..., None]
+    return rgb
 
 
 def hellboy(intensity: np.ndarray, threshold: float = 0.25) -> np.ndarray:

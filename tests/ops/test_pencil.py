@@ -173,3 +173,32 @@ def test_pencil_composite():
     out = pencil_composite(np.array([[1.0, 0.0, 0.5]], np.float32), np.array([[1.0, 1.0, 0.0]], np.float32),
                            paper_color=(1, 1, 1), pencil_color=(0, 0, 0), grain=0.2)
     np.testing.assert_allclose(out[..., 0], [[1.0, 0.0, 0.4]], atol=1e-6)
+
+
+# --- pencil_drawing (the library form of the Pencil node) -------------------------------------------
+def test_pencil_drawing_dark_tones_get_more_graphite_and_paper_elsewhere():
+    from npr_comp.ops.pencil import pencil_drawing, pencil_paper
+
+    t = np.tile(np.linspace(0, 1, 64, dtype=np.float32), (48, 1))
+    rgb, c = pencil_drawing(t, texture_size=64, stroke_length=20, direction="screen", seed=3)
+    assert rgb.shape == (48, 64, 3) and c.shape == (48, 64)
+    assert np.isfinite(rgb).all() and 0 <= c.min() and c.max() <= 1
+    assert c[:, :16].mean() < c[:, 24:40].mean() < c[:, 48:].mean()  # darker tone, darker drawing
+    # off the valid surface: bare paper, exactly the composite of tone 1
+    valid = np.zeros_like(t, bool)
+    valid[:, :32] = True
+    rgb2, c2 = pencil_drawing(t, valid=valid, texture_size=64, stroke_length=20, direction="screen", seed=3)
+    paper = pencil_paper(t.shape, seed=3)
+    bare, _ = pencil_drawing(np.ones_like(t), paper=paper, texture_size=64, stroke_length=20,
+                             direction="screen", seed=3)
+    np.testing.assert_array_equal(rgb2[:, 32:], bare[:, 32:])
+    np.testing.assert_array_equal(rgb2[:, :32], rgb[:, :32])
+
+
+def test_pencil_drawing_bad_input():
+    from npr_comp.ops.pencil import pencil_drawing
+
+    with pytest.raises(ParamError):
+        pencil_drawing(np.ones((2, 3, 4), np.float32))
+    with pytest.raises(ParamError):
+        pencil_drawing(np.ones((4, 4), np.float32), valid=np.ones((3, 3), bool))

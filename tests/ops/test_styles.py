@@ -15,6 +15,7 @@ from npr_comp.ops.styles import (
     ragged_coverage,
     sin_city,
     soft_cel_ramp,
+    spawn,
     stylistic_shadows,
     threshold_crossings,
 )
@@ -133,3 +134,57 @@ def test_sin_city_accent_objects_keep_colour():
     col[0, 2] = (0.9, 0.1, 0.1)
     out = sin_city("silhouette", surface=surf, foreground=fg, accent=acc, accent_rgb=col)
     assert out[0, 2].tolist() == pytest.approx([0.9, 0.1, 0.1])
+
+
+# --- spawn (the library form of the Spawn node) ----------------------------------------------------
+def _radial_u(n: int = 64) -> np.ndarray:
+    """N·L of a hemisphere lit from the viewer: 1 at the centre falling to 0 at the rim."""
+    y, x = (np.mgrid[0:n, 0:n] + 0.5) / n * 2 - 1
+    return np.sqrt(np.clip(1 - x * x - y * y, 0, 1)).astype(np.float32)
+
+
+def test_spawn_bands_are_the_soft_cel_ramp_without_hatching():
+    u = _radial_u()
+    ramp = soft_cel_ramp((0.2, 0.5, 0.8, 1.0), gradient=0.4, pseudo_edges=True, edge_width=0.02, edge_color=(0, 0, 0))
+    want = np.asarray(sample_ramp(ramp, u, channels=3))
+    got = spawn(u, levels=(0.2, 0.5, 0.8, 1.0), gradient=0.4, filter="nearest")
+    np.testing.assert_allclose(got, want, atol=1e-6)
+
+
+def test_spawn_hatching_only_in_the_darks_and_never_on_flat_faces():
+    u = _radial_u()
+    plain = spawn(u, filter="nearest", pseudo_edges=False)
+    hatched = spawn(u, filter="nearest", pseudo_edges=False, hatching="lines", hatch_lines=6, hatch_limit=0.5)
+    changed = np.any(hatched != plain, axis=-1)
+    assert changed.any() and np.all(u[changed] <= 0.5 + 1e-6)  # iso-lines only below hatch_limit
+    flat = np.full((16, 16), 0.2, np.float32)  # constant L·N: a flat face in the dark half
+    np.testing.assert_array_equal(spawn(flat, hatching="lines", filter="nearest"),
+                                  spawn(flat, filter="nearest"))
+
+
+def test_spawn_cross_hatching_adds_a_second_family_in_the_darkest_part():
+    u = _radial_u()
+    y, x = (np.mgrid[0:64, 0:64] + 0.5) / 64 * 2 - 1
+    u2 = x.astype(np.float32)  # a light from the side: iso-lines are vertical
+    lines = spawn(u, hatching="lines", filter="nearest", pseudo_edges=False)
+    cross = spawn(u, hatching="cross", u_cross=u2, filter="nearest", pseudo_edges=False)
+    extra = np.any(cross < lines, axis=-1)
+    assert extra.any() and np.all(u[extra] < 0.25 + 1e-6)  # only where u < hatch_limit / 2
+    assert np.all(cross <= lines)  # a second family only adds ink
+    with pytest.raises(ParamError, match="u_cross"):
+        spawn(u, hatching="cross")
+
+
+def test_spawn_material_valid_and_bad_input():
+    u = _radial_u(8)
+    mat = np.broadcast_to(np.float32([1.0, 0.5, 0.25]), (8, 8, 3))
+    a = spawn(u, filter="nearest")
+    np.testing.assert_allclose(spawn(u, filter="nearest", material=mat), a * mat, atol=1e-7)
+    valid = np.zeros((8, 8), bool)
+    valid[2:6, 2:6] = True
+    v = spawn(u, filter="nearest", valid=valid)
+    np.testing.assert_array_equal(v[valid], a[valid])
+    with pytest.raises(ParamError):
+        spawn(u, hatching="diagonal")
+    with pytest.raises(ParamError):
+        spawn(u[None], filter="nearest")
