@@ -180,7 +180,6 @@ def pencil(ctx: Context, image: Image, *, tone: str, light_direction: list[float
         nx, ny, nz = planes
         with np.errstate(invalid="ignore", over="ignore"):
             surf = surf & (nx * nx + ny * ny + nz * nz > 1e-6)  # |N| does not depend on the space; NaN: off
-    t = np.where(surf, t, np.float32(1.0)).astype(np.float32)
     if background_hatching < 1.0 and foreground_ids is not None and image.has_role("id"):
         if not (isinstance(foreground_ids, list) and all(isinstance(i, (int, float)) and not isinstance(i, bool)
                                                          for i in foreground_ids)):
@@ -190,6 +189,7 @@ def pencil(ctx: Context, image: Image, *, tone: str, light_direction: list[float
         if fg is not None:
             is_fg = np.isin(np.rint(get_ids(image)), np.asarray(fg, np.float32))
             t = np.where(is_fg, t, 1.0 - (1.0 - t) * np.float32(background_hatching)).astype(np.float32)
+    # pencil_drawing puts bare paper (tone 1) wherever surf is False
     rgb, c = ops.pencil_drawing(
         t, normals=_screen_normals(ctx, image, direction),  # camera space, only where the strokes follow the form
         valid=surf, paper=_paper(ctx, (h, w), paper, seed, paper_scale, paper_fibres), levels=levels,

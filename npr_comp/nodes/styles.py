@@ -88,7 +88,7 @@ def _rotate_light(image: Image, lv: np.ndarray, degrees: float) -> np.ndarray:
         Param.color("edge_color", [0.0, 0.0, 0.0], doc="Pseudo-edge colour."),
         Param.json("ramp", None, doc="Replace the generated soft-cel ramp (JSON stops or a preset name).").with_check(check_ramp),
         Param.path("ramp_file", "", doc="Replace it from a file (.json or an image)."),
-        Param.choice("hatching", "none", ["none", "lines", "cross"],
+        Param.choice("hatching", "none", list(ops.SPAWN_HATCHING),
                      doc="Ramp hatching with pseudo edges (Fig. 47): iso-L·N ink lines in the dark half; cross adds a "
                      "second family from a light rotated by hatch_angle in the darkest areas."),
         Param.int("hatch_lines", 7, min=1, max=200, doc="Number of hatching lines over [0, hatch_limit]."),

@@ -14,11 +14,12 @@ import cv2
 import numpy as np
 
 from ..errors import ParamError
-from .ramps import RAMP_FILTERS, Ramp, _color4, filtered_ramp, sample_ramp
+from .ramps import Ramp, _color4, filtered_ramp, sample_ramp
 
 __all__ = [
     "soft_cel_ramp",
     "hatch_ramp",
+    "SPAWN_HATCHING",
     "spawn",
     "hellboy",
     "threshold_crossings",
@@ -29,6 +30,8 @@ __all__ = [
 ]
 
 SIN_CITY_MODES = ("silhouette", "inverse_silhouette", "foreground_shaded", "shaded")
+#: Hatching modes of :func:`spawn`.
+SPAWN_HATCHING = ("none", "lines", "cross")
 
 
 def soft_cel_ramp(
@@ -231,10 +234,8 @@ def spawn(
     >>> rgb.shape, bool(rgb[0, 0, 0] <= rgb[0, -1, 0]), float(rgb[0, -1, 0])
     ((2, 8, 3), True, 1.0)
     """
-    if hatching not in ("none", "lines", "cross"):
-        raise ParamError(f"hatching must be one of none, lines, cross; got {hatching!r}")
-    if filter not in RAMP_FILTERS:
-        raise ParamError(f"filter must be one of {', '.join(RAMP_FILTERS)}; got {filter!r}")
+    if hatching not in SPAWN_HATCHING:
+        raise ParamError(f"hatching must be one of {', '.join(SPAWN_HATCHING)}; got {hatching!r}")
     u = np.asarray(u, np.float32)
     if u.ndim != 2:
         raise ParamError(f"u must be (H, W), got shape {u.shape}")
