@@ -15,6 +15,8 @@ nuke.root()["description"].setValue(
     "((i 0.5)^2 + 0.75) white; cast shadows inky black; ragged shadow-boundary lines where L.N crosses a; "
     "bold black outlines."
 )
+# Knob pixel sizes (line widths, radii) are those of a 270-line frame (example_aovs); they scale with the frame.
+nuke.root()["reference_height"].setValue(270)
 
 read = nuke.nodes.Read(name="read", file="../example_aovs/shot.####.exr")
 hellboy = nuke.nodes.Hellboy(name="hellboy", inputs=[read])

@@ -18,6 +18,8 @@ nuke.root()["description"].setValue(
     "header's background ids (the ground) stay bare paper. Without camera-space normals and a camera "
     "(Blender's world-space Normal pass) the silhouettes fall back to depth and id edges."
 )
+# Knob pixel sizes (line widths, radii) are those of a 270-line frame (example_aovs); they scale with the frame.
+nuke.root()["reference_height"].setValue(270)
 
 read = nuke.createNode("Read", "name read file ../example_aovs/shot.####.exr")
 paper = nuke.nodes.XuanPaper(name="paper", width=480, height=270, seed=7)   # no wiring, no selection change

@@ -15,6 +15,8 @@ nuke.root()["description"].setValue(
     "thickness backZ - Z is below a quarter of the object's largest, bold black outlines from depth edges. "
     "Needs normals, depth and backZ."
 )
+# Knob pixel sizes (line widths, radii) are those of a 270-line frame (example_aovs); they scale with the frame.
+nuke.root()["reference_height"].setValue(270)
 
 read = nuke.createNode("Read", "name read file ../example_aovs/shot.####.exr")
 liquid = nuke.createNode("Liquid", "name liquid silhouette_threshold 0.5 thin_threshold 0.25 thin_units relative")

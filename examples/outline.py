@@ -22,6 +22,8 @@ nuke.root()["description"].setValue(
     "Z = 0; Z 9-11, so its lines stay near full width) and Blender multilayer renders (ViewLayer.* names, "
     "sky depth 1e10; the fixture's Z of 7.9-27 fits these values)."
 )
+# Knob pixel sizes (line widths, radii) are those of a 270-line frame (example_aovs); they scale with the frame.
+nuke.root()["reference_height"].setValue(270)
 
 # createNode connects input 0 to the selected node and selects the new one, as in Nuke.
 nuke.createNode("Read", "name read file ../example_aovs/shot.####.exr")

@@ -17,6 +17,8 @@ nuke.root()["description"].setValue(
     "interaction); Outline only measures the contours (draw off); ContourShake redraws them three times "
     "through a shaken grid (eq 14-15), new offsets every 2 frames (line boil)."
 )
+# Knob pixel sizes (line widths, radii) are those of a 270-line frame (example_aovs); they scale with the frame.
+nuke.root()["reference_height"].setValue(270)
 
 nuke.createNode("Read", "name read file ../example_aovs/shot.####.exr")
 nuke.createNode("Pencil", "name pencil levels 7 direction curvature directions 3 background_hatching 0.35 seed 3")

@@ -15,6 +15,8 @@ nuke.root()["description"].setValue(
     "inverted on the background; then double contours (thick white line, thin black outlines) around the "
     "foreground."
 )
+# Knob pixel sizes (line widths, radii) are those of a 270-line frame (example_aovs); they scale with the frame.
+nuke.root()["reference_height"].setValue(270)
 
 nuke.createNode("Read", "name read file ../example_aovs/shot.####.exr")
 sincity = nuke.createNode("SinCity", "name sincity mode foreground_shaded threshold 0.3 stylistic_shadows true")

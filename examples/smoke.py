@@ -17,6 +17,8 @@ nuke.root()["description"].setValue(
     "with nailboard depth (hidden behind the scene's depth; outlines hidden inside the cloud, visible "
     "outside)."
 )
+# Knob pixel sizes (line widths, radii) are those of a 270-line frame (example_aovs); they scale with the frame.
+nuke.root()["reference_height"].setValue(270)
 
 nuke.createNode("Read", "name read file ../example_aovs/shot.####.exr")
 nuke.createNode("CelShade", "name cel thresholds {0.2 0.6}")

@@ -15,6 +15,8 @@ nuke.root()["description"].setValue(
     "gradients in a high-resolution ramp) with pseudo edges (thin black ramp intervals) and ramp "
     "cross-hatching in the darks, over the albedo, then thin inked outlines."
 )
+# Knob pixel sizes (line widths, radii) are those of a 270-line frame (example_aovs); they scale with the frame.
+nuke.root()["reference_height"].setValue(270)
 
 read = nuke.nodes.Read(name="read", file="../example_aovs/shot.####.exr")
 read.setSelected(True)

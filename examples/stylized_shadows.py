@@ -19,6 +19,8 @@ nuke.root()["description"].setValue(
     "grows), brightness (b = 0.55: lighter shadow), softness (s = 10 px: a wide penumbra inside the boundary), "
     "abstraction (alpha = 6 px: simplified shapes). Needs shadow.<light>, normals and albedo."
 )
+# Knob pixel sizes (line widths, radii) are those of a 270-line frame (example_aovs); they scale with the frame.
+nuke.root()["reference_height"].setValue(270)
 
 read = nuke.nodes.Read(name="read", file="../example_aovs/shot.####.exr")
 

@@ -16,6 +16,8 @@ nuke.root()["description"].setValue(
     "anti-aliased band edges), then depth/normal/id outlines (seed §3.1, §3.2 Fig. 16). Needs normals "
     "(and albedo, depth, ids, shadow.<light> when present); the light comes from the header's npr:lights."
 )
+# Knob pixel sizes (line widths, radii) are those of a 270-line frame (example_aovs); they scale with the frame.
+nuke.root()["reference_height"].setValue(270)
 
 # Each createNode connects to the selected node, then becomes the selection.
 nuke.createNode("Read", "name read file ../example_aovs/shot.####.exr")

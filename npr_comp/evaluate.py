@@ -77,7 +77,8 @@ class Plan:
     consumers : dict
         Node -> number of planned consumer connections.
     source_needs : dict
-        Source node -> ``{"roles": set, "channels": set, "all": bool}``.
+        Source node -> ``{"roles": set, "channels": set, "all": bool, "required": set}``
+        (``required``: the roles some node cannot do without).
     frame_dependent : dict
         Node -> whether its result depends on the frame.
     """
@@ -132,6 +133,9 @@ def make_plan(graph: Graph, outputs: Sequence[str] | None = None) -> Plan:
             consumers[u] += 1
     # Needs, walking from the outputs up.
     out_needs: dict[str, set[str]] = {n: set() for n in order}
+    # The part of the needs that some node requires (not only uses when present): a source may derive
+    # a missing required AOV (normals from depth, say), never an optional one.
+    out_required: dict[str, set[str]] = {n: set() for n in order}
     for o in out_nodes:
         if not types[graph.nodes[o].op].sink:
             out_needs[o].add(reg.ALL)  # a Python caller gets the whole image
@@ -141,13 +145,17 @@ def make_plan(graph: Graph, outputs: Sequence[str] | None = None) -> Plan:
         for inp_name, u in upstream[n]:
             if spec.disable:
                 _needs_union(out_needs[u], out_needs[n])
+                _needs_union(out_required[u], out_required[n])
                 continue
             inp = nt.inputs[nt.input_index(inp_name)]
             req, opt = inp.needs_for(params[n])
             need = req | opt
             if inp.passthrough:
-                need |= _minus_produced(out_needs[n], nt.produces_for(params[n]))
+                produced = nt.produces_for(params[n])
+                need |= _minus_produced(out_needs[n], produced)
+                req = req | (out_required[n] - set(produced))
             _needs_union(out_needs[u], need)
+            _needs_union(out_required[u], req)
     source_needs = {}
     for n in order:
         nt = types[graph.nodes[n].op]
@@ -157,6 +165,7 @@ def make_plan(graph: Graph, outputs: Sequence[str] | None = None) -> Plan:
                 "all": reg.ALL in needs,
                 "roles": {x for x in needs if x in ROLES},
                 "channels": {x for x in needs if x not in ROLES and x != reg.ALL},
+                "required": {x for x in out_required[n] if x in ROLES},
             }
     fd: dict[str, bool] = {}
     for n in order:
@@ -294,6 +303,9 @@ class Evaluator:
                     args = {name: None for name in (i.name for i in nt.inputs)}
                     for inp_name, u in ups:
                         args[inp_name] = live[u]
+                    ctx.pixel_scale = self._pixel_scale(args)
+                    if nt.pixel_params:
+                        params = nt.scale_params(params, ctx.pixel_scale, spec.absolute_pixels)
                     result = self._call(nt, ctx, args, params)
                     self.computed[n] = self.computed.get(n, 0) + 1
                     live[n] = result
@@ -319,14 +331,24 @@ class Evaluator:
             "params": {k: _canon(v) for k, v in params.items()},
             "inputs": [(i, keys[u]) for i, u in ups],
         }
+        if nt.pixel_params:  # the scale itself follows from the inputs (their keys fix their size)
+            parts["pixels"] = [self.graph.pixel_reference, sorted(self.graph.nodes[n].absolute_pixels)]
         if nt.frame_dependent(params):
             parts["frame"] = frame
         if nt.is_source:
             sn = plan.source_needs.get(n, {})
-            parts["needs"] = [sn.get("all"), sorted(sn.get("roles", ())), sorted(sn.get("channels", ()))]
+            parts["needs"] = [sn.get("all"), sorted(sn.get("roles", ())), sorted(sn.get("channels", ())),
+                              sorted(sn.get("required", ()))]
         if nt.fingerprint is not None:
             parts["fingerprint"] = nt.fingerprint(params, ctx)
         return _digest(parts)
+
+    def _pixel_scale(self, args: Mapping[str, Image | None]) -> float:
+        """Frame height of the node's first connected input over the graph's reference height (1 without inputs)."""
+        for img in args.values():
+            if img is not None and img.shape[0] > 0:
+                return img.shape[0] / self.graph.pixel_reference
+        return 1.0
 
     def _call(self, nt: reg.NodeType, ctx: reg.Context, args: Mapping[str, Image | None],
               params: Mapping[str, Any]) -> Image:

@@ -38,9 +38,14 @@ from .errors import GraphError, ParamError
 from .io.atomic import atomic_write
 from .io.jsonfile import read_json
 
-__all__ = ["NodeSpec", "Graph", "load_graph", "schema", "FORMAT_VERSION"]
+__all__ = ["NodeSpec", "Graph", "load_graph", "schema", "FORMAT_VERSION", "DEFAULT_REFERENCE_HEIGHT"]
 
 FORMAT_VERSION = 1
+
+#: Frame height at which pixel-sized knobs are given when a document names no
+#: ``reference_height`` (HD, 1080 lines): a graph written for 1080p footage
+#: renders it with the pixel values it says.
+DEFAULT_REFERENCE_HEIGHT = 1080
 
 
 @lru_cache(maxsize=1)
@@ -71,6 +76,9 @@ class NodeSpec:
         Pass input 0 through unchanged.
     label, meta : optional
         Kept on save.
+    absolute_pixels : list of str
+        Pixel-sized knobs of this node given in absolute pixels of the frame
+        (not scaled with the frame height).
     """
 
     op: str
@@ -79,6 +87,7 @@ class NodeSpec:
     disable: bool = False
     label: str | None = None
     meta: dict[str, Any] | None = None
+    absolute_pixels: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"op": self.op}
@@ -92,6 +101,8 @@ class NodeSpec:
             d["label"] = self.label
         if self.meta is not None:
             d["meta"] = copy.deepcopy(self.meta)
+        if self.absolute_pixels:
+            d["absolute_pixels"] = list(self.absolute_pixels)
         return d
 
 
@@ -111,6 +122,9 @@ class Graph:
         Free-form data kept on save.
     description : str, optional
         Free text.
+    reference_height : int, optional
+        Frame height (lines) at which the pixel-sized knobs are given; they
+        scale with each frame's height (None: :data:`DEFAULT_REFERENCE_HEIGHT`).
     source : Path, optional
         The file the graph was loaded from; relative paths in params resolve
         against its folder (the working directory when None).
@@ -121,6 +135,7 @@ class Graph:
     frames: str | None = None
     meta: dict[str, Any] | None = None
     description: str | None = None
+    reference_height: int | None = None
     source: Path | None = None
 
     # -- (de)serialisation ---------------------------------------------------
@@ -145,6 +160,7 @@ class Graph:
                 disable=bool(n.get("disable", False)),
                 label=n.get("label"),
                 meta=copy.deepcopy(n.get("meta")),
+                absolute_pixels=list(n.get("absolute_pixels", [])),
             )
             for name, n in doc["nodes"].items()
         }
@@ -154,6 +170,7 @@ class Graph:
             frames=doc.get("frames"),
             meta=copy.deepcopy(doc.get("meta")),
             description=doc.get("description"),
+            reference_height=doc.get("reference_height"),
             source=src.resolve() if src else None,
         )
         if validate:
@@ -167,6 +184,8 @@ class Graph:
             d["description"] = self.description
         if self.frames is not None:
             d["frames"] = self.frames
+        if self.reference_height is not None:
+            d["reference_height"] = self.reference_height
         if self.meta is not None:
             d["meta"] = copy.deepcopy(self.meta)
         d["nodes"] = {k: v.to_dict() for k, v in self.nodes.items()}
@@ -187,6 +206,11 @@ class Graph:
         return copy.deepcopy(self)
 
     # -- structure -----------------------------------------------------------
+    @property
+    def pixel_reference(self) -> int:
+        """The frame height pixel-sized knobs are given at (the document's or the default)."""
+        return self.reference_height or DEFAULT_REFERENCE_HEIGHT
+
     @property
     def base_dir(self) -> Path:
         """Folder that relative paths resolve against."""
@@ -256,6 +280,13 @@ class Graph:
                     nt.param(k).check(v, f"{where}.params.{k}")
                 except ParamError as e:
                     problems.append(str(e))
+            sized = nt.pixel_params
+            for i, k in enumerate(spec.absolute_pixels):
+                if k not in sized:
+                    problems.append(
+                        f"{where}.absolute_pixels.{i}: '{k}' is not a pixel-sized knob of {spec.op}; "
+                        f"pixel-sized knobs: {', '.join(sized) or '(none)'}"
+                    )
             known_inputs = [i.name for i in nt.inputs]
             for inp, ref in spec.inputs.items():
                 if inp not in known_inputs:

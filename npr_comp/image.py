@@ -29,7 +29,7 @@ import numpy as np
 
 from .errors import ChannelError
 
-__all__ = ["Camera", "ImageMeta", "Image", "ROLES"]
+__all__ = ["Camera", "ImageMeta", "Image", "ROLES", "PASS_NAMES", "missing_role_hint"]
 
 #: The AOV roles npr_comp knows, with the number of channels each has
 #: (``None``: any number, e.g. one shadow matte per light).
@@ -44,6 +44,34 @@ ROLES: dict[str, int | None] = {
     "selfshadow": None,  # one back-facing (L.N < 0) matte per light
     "backdepth": 1,  # depth of the farthest back face (thickness = backZ - Z)
 }
+
+#: What to enable in a renderer to get each role's pass, in Blender's, Arnold's and Nuke's words
+#: (roles without an entry come only from ``npr-comp render``).
+PASS_NAMES: dict[str, str] = {
+    "beauty": "Blender: the Combined pass; Arnold: the RGBA AOV; Nuke: the rgba layer",
+    "depth": "Blender: View Layer Properties > Passes > Data > Z; Arnold: the Z AOV; Nuke: ScanlineRender's depth.Z",
+    "normal": "Blender: Passes > Data > Normal; Arnold: the N AOV; Nuke: ScanlineRender's normals (N) output",
+    "position": "Blender: Passes > Data > Position; Arnold: the P AOV; Nuke: ScanlineRender's position (P) output",
+    "id": "Blender: Passes > Data > Indexes > Object Index (and each object's Pass Index); Arnold: an ID AOV "
+          "(aiUtility 'object id' shader); Nuke: a per-object id channel (e.g. Cryptomatte keyed into 'id')",
+    "albedo": "Blender: Passes > Light > Diffuse Color; Arnold: the diffuse_albedo AOV; Nuke: an albedo layer",
+    "shadow": "Blender: Passes > Light > Shadow (Eevee) or a shadow catcher matte; Arnold: the shadow_matte AOV; "
+              "Nuke: a shadow matte channel 'shadow.<light>' (1 lit, 0 in shadow)",
+    "selfshadow": "npr-comp render's selfshadow.<light> pass (or a back-facing N.L < 0 matte named so)",
+    "backdepth": "npr-comp render's backZ pass (depth of the farthest back face)",
+}
+
+
+def missing_role_hint(role: str) -> str:
+    """``"render the <role> pass (Blender: ...; Arnold: ...; Nuke: ...)"``: what to enable for a missing role.
+
+    Examples
+    --------
+    >>> missing_role_hint("depth").split(" (")[0]
+    'render the depth pass'
+    """
+    names = PASS_NAMES.get(role)
+    return f"render the {role} pass ({names})" if names else f"render the {role} pass"
 
 
 @dataclass(frozen=True)
@@ -114,6 +142,10 @@ class ImageMeta:
     available : tuple of str
         Every channel the source file has (a reader may load only some);
         error messages list these.
+    derived : dict of str to str
+        What the reader derived because the file lacks it (``"camera"``,
+        ``"normal"``, ``"id"``) -> how, one line each (see
+        :mod:`npr_comp.io.derived`).
     """
 
     roles: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
@@ -127,6 +159,7 @@ class ImageMeta:
     source: str | None = None
     view: str | None = None
     available: tuple[str, ...] = ()
+    derived: Mapping[str, str] = field(default_factory=dict)
 
     def evolve(self, **changes: Any) -> "ImageMeta":
         """A copy with some fields changed."""
@@ -240,8 +273,8 @@ class Image:
         names = self.meta.roles.get(role)
         if not names:
             raise ChannelError(
-                f"no '{role}' AOV{self._where()}; channels present: {self._present()}"
-                f" (name the channel with --aov {role}=CHANNEL or the Read node's 'aovs' knob)"
+                f"no '{role}' AOV{self._where()}: {missing_role_hint(role)}, or name its channel with "
+                f"--aov {role}=CHANNEL (the Read node's 'aovs' knob); channels present: {self._present()}"
             )
         return names
 

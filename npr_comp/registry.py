@@ -91,7 +91,10 @@ class Param:
     doc : str
         One-line description.
     pixel_sized : bool
-        The value is a length in pixels (scales with proxy resolution).
+        The value is a length in pixels of a frame of the graph's reference
+        height (``reference_height``, default 1080): the evaluator scales it
+        by frame height / reference height before the node runs, as Nuke's
+        proxy scaling does, unless the node lists it in ``absolute_pixels``.
     """
 
     name: str
@@ -376,6 +379,11 @@ class Context:
     channels : dict
         For source nodes: ``{"roles": set, "channels": set, "all": bool}``,
         what downstream nodes need (so a reader loads only that).
+    pixel_scale : float
+        Frame height over the graph's reference height: the factor the
+        evaluator applied to the node's pixel-sized knobs (1 for nodes with no
+        image input). Nodes use it for pixel-sized quantities that are not
+        knobs (e.g. a paper texture made at reference resolution).
     """
 
     node: str = ""
@@ -383,6 +391,7 @@ class Context:
     frame: int | None = None
     base_dir: Path = field(default_factory=Path.cwd)
     channels: dict[str, Any] = field(default_factory=dict)
+    pixel_scale: float = 1.0
     _warned: set[str] = field(default_factory=set)
 
     def resolve_path(self, path: str) -> Path:
@@ -452,6 +461,41 @@ class NodeType:
             if k not in known:
                 raise ParamError(self.unknown_param_message(k, where))
             out[k] = known[k].check(v, f"{where}{k}" if where else f"{self.name}.{k}")
+        return out
+
+    @property
+    def pixel_params(self) -> tuple[str, ...]:
+        """Names of the pixel-sized knobs (those scaled with the frame height)."""
+        return tuple(p.name for p in self.params if p.pixel_sized)
+
+    def scale_params(self, params: Mapping[str, Any], scale: float,
+                     absolute: Iterable[str] = ()) -> dict[str, Any]:
+        """Resolved params with the pixel-sized knobs multiplied by ``scale``.
+
+        Floats are multiplied; integers are rounded and kept at or above
+        their minimum (a 1 px box stays at least 1 px). Knobs named in
+        ``absolute`` keep their values (absolute pixels).
+
+        Examples
+        --------
+        >>> nt = NodeType("T", lambda ctx: None, (), (Param.float("w", 2.0, pixel_sized=True),
+        ...                                         Param.int("n", 3, min=1, pixel_sized=True), Param.float("t", 0.5)))
+        >>> nt.scale_params({"w": 2.0, "n": 3, "t": 0.5}, 0.25)
+        {'w': 0.5, 'n': 1, 't': 0.5}
+        >>> nt.scale_params({"w": 2.0, "n": 3, "t": 0.5}, 4.0, absolute=["w"])
+        {'w': 2.0, 'n': 12, 't': 0.5}
+        """
+        out = dict(params)
+        if scale == 1.0:
+            return out
+        keep = set(absolute)
+        for p in self.params:
+            if not p.pixel_sized or p.name in keep or out.get(p.name) is None:
+                continue
+            v = out[p.name] * scale
+            if p.type == "int":
+                v = max(int(round(v)), int(p.min) if p.min is not None else 0)
+            out[p.name] = v
         return out
 
     def unknown_param_message(self, k: str, where: str = "") -> str:

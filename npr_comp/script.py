@@ -115,7 +115,7 @@ log = logging.getLogger("npr_comp")
 
 _NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 #: Knobs every node has besides its op's params.
-NODE_KNOBS = ("name", "label", "disable", "selected", "xpos", "ypos")
+NODE_KNOBS = ("name", "label", "disable", "selected", "xpos", "ypos", "absolute_pixels")
 _RESERVED = {"root"}
 
 
@@ -582,6 +582,8 @@ class Node:
             parts.append(f"label {to_script(spec.label)}")
         if spec.disable:
             parts.append("disable true")
+        if spec.absolute_pixels:
+            parts.append(f"absolute_pixels {to_script(spec.absolute_pixels)}")
         for k in ("xpos", "ypos"):
             if spec.meta and k in spec.meta:
                 parts.append(f"{k} {to_script(spec.meta[k])}")
@@ -612,25 +614,29 @@ class Node:
         if p is not None:
             return _KNOB_CLASS.get(p.type, "Knob")
         return {"name": "String_Knob", "label": "Multiline_Eval_String_Knob", "disable": "Disable_Knob",
-                "selected": "Boolean_Knob", "xpos": "Int_Knob", "ypos": "Int_Knob"}[k]
+                "selected": "Boolean_Knob", "xpos": "Int_Knob", "ypos": "Int_Knob",
+                "absolute_pixels": "String_Knob"}[k]
 
     def _knob_doc(self, k: str) -> str:
         return {"name": "The node's name.", "label": "Text shown on the node.",
                 "disable": "Pass input 0 through unchanged.", "selected": "Whether the node is selected.",
                 "xpos": "Node graph x position (kept in the node's meta).",
-                "ypos": "Node graph y position (kept in the node's meta)."}[k]
+                "ypos": "Node graph y position (kept in the node's meta).",
+                "absolute_pixels": "Pixel-sized knobs given in absolute frame pixels (not scaled with the frame)."}[k]
 
     def _knob_kind(self, k: str) -> str:
         p = self._knob_param(k)
         if p is not None:
             return p.type
-        return {"name": "str", "label": "str", "disable": "bool", "selected": "bool", "xpos": "int", "ypos": "int"}[k]
+        return {"name": "str", "label": "str", "disable": "bool", "selected": "bool", "xpos": "int", "ypos": "int",
+                "absolute_pixels": "channels"}[k]
 
     def _knob_default(self, k: str) -> Any:
         p = self._knob_param(k)
         if p is not None:
             return p.check(copy.deepcopy(p.default), f"{self._name}.{k}")
-        return {"name": "", "label": "", "disable": False, "selected": False, "xpos": 0, "ypos": 0}[k]
+        return {"name": "", "label": "", "disable": False, "selected": False, "xpos": 0, "ypos": 0,
+                "absolute_pixels": []}[k]
 
     def _knob_is_set(self, k: str) -> bool:
         spec = self.spec
@@ -642,6 +648,7 @@ class Node:
                 "selected": self.isSelected(),
                 "xpos": bool(spec.meta) and "xpos" in spec.meta,
                 "ypos": bool(spec.meta) and "ypos" in spec.meta,
+                "absolute_pixels": bool(spec.absolute_pixels),
             }[k]
         return k in spec.params
 
@@ -665,6 +672,8 @@ class Node:
             return self.isSelected()
         if k in ("xpos", "ypos"):
             return (spec.meta or {}).get(k, 0)
+        if k == "absolute_pixels":
+            return list(spec.absolute_pixels)
         p = self.type.param(k)
         if k in spec.params:
             return p.check(copy.deepcopy(spec.params[k]), f"{self._name}.{k}")
@@ -701,6 +710,14 @@ class Node:
             meta = dict(spec.meta or {})
             meta[k] = v
             spec.meta = meta
+        elif k == "absolute_pixels":
+            names = reg.Param.channels(k, []).check(value, label)
+            sized = self.type.pixel_params
+            bad = [n for n in names if n not in sized]
+            if bad:
+                raise ParamError(f"{label}: {', '.join(bad)} not pixel-sized knobs of {spec.op}; "
+                                 f"pixel-sized knobs: {', '.join(sized) or '(none)'}")
+            spec.absolute_pixels = list(dict.fromkeys(names))
         else:
             p = self.type.param(k)
             norm = p.check(value, label)
@@ -720,6 +737,8 @@ class Node:
             elif k in ("xpos", "ypos") and spec.meta:
                 meta = {m: v for m, v in spec.meta.items() if m != k}
                 spec.meta = meta or None
+            elif k == "absolute_pixels":
+                spec.absolute_pixels = []
             return
         spec.params.pop(k, None)
 
@@ -820,10 +839,12 @@ class Root:
     Knobs: ``first_frame``, ``last_frame`` (stored as the document's
     ``frames``), ``frames`` (the whole frame-range grammar, ``"1-10x2"``),
     ``name`` (the script's path: relative file knobs resolve against its
-    folder), ``description``, ``meta`` (free-form, kept on save).
+    folder), ``description``, ``meta`` (free-form, kept on save),
+    ``reference_height`` (the frame height pixel-sized knobs are given at,
+    like Nuke's root format; 0: the default, 1080).
     """
 
-    KNOBS = ("name", "first_frame", "last_frame", "frames", "description", "meta")
+    KNOBS = ("name", "first_frame", "last_frame", "frames", "description", "meta", "reference_height")
 
     def __init__(self, script: "Script") -> None:
         self._script = script
@@ -861,7 +882,8 @@ class Root:
 
     def _knob_class(self, k: str) -> str:
         return {"name": "File_Knob", "first_frame": "Int_Knob", "last_frame": "Int_Knob", "frames": "String_Knob",
-                "description": "Multiline_Eval_String_Knob", "meta": "Multiline_Eval_String_Knob"}[k]
+                "description": "Multiline_Eval_String_Knob", "meta": "Multiline_Eval_String_Knob",
+                "reference_height": "Int_Knob"}[k]
 
     def _knob_doc(self, k: str) -> str:
         return {
@@ -871,19 +893,22 @@ class Root:
             "frames": "Default frame range, e.g. 1-100 or 1-100x2 (empty: every frame of the Read on disk).",
             "description": "Free text saved with the document.",
             "meta": "Free-form JSON object saved with the document.",
+            "reference_height": "Frame height (lines) at which pixel-sized knobs are given; they scale with each "
+                                "frame's height (0: the default, 1080).",
         }[k]
 
     def _knob_kind(self, k: str) -> str:
-        return {"first_frame": "int", "last_frame": "int", "meta": "json"}.get(k, "str")
+        return {"first_frame": "int", "last_frame": "int", "meta": "json", "reference_height": "int"}.get(k, "str")
 
     def _knob_default(self, k: str) -> Any:
-        return {"name": "", "first_frame": 1, "last_frame": 1, "frames": "", "description": "", "meta": {}}[k]
+        return {"name": "", "first_frame": 1, "last_frame": 1, "frames": "", "description": "", "meta": {},
+                "reference_height": 0}[k]
 
     def _knob_is_set(self, k: str) -> bool:
         g = self._script._graph
         return {"name": g.source is not None, "first_frame": g.frames is not None, "last_frame": g.frames is not None,
                 "frames": g.frames is not None, "description": g.description is not None,
-                "meta": g.meta is not None}[k]
+                "meta": g.meta is not None, "reference_height": g.reference_height is not None}[k]
 
     def _knob_stored(self, k: str, default: bool = False) -> Any:
         return self._knob_get(k)
@@ -902,6 +927,8 @@ class Root:
             return g.description or ""
         if k == "meta":
             return copy.deepcopy(g.meta) if g.meta is not None else {}
+        if k == "reference_height":
+            return g.reference_height or 0
         raise KnobError(f"root.{k}: unknown knob")  # pragma: no cover
 
     def _knob_set_tok(self, k: str, tok: _Tok) -> None:
@@ -941,6 +968,9 @@ class Root:
             if value is not None and not isinstance(value, Mapping):
                 raise ParamError(f"{label}: expected a JSON object, got {json.dumps(value)}")
             g.meta = copy.deepcopy(dict(value)) if value is not None else None
+        elif k == "reference_height":
+            v = reg.Param.int(k, 0, min=0, max=65536).check(value, label)
+            g.reference_height = v or None
 
     def _knob_unset(self, k: str) -> None:
         g = self._script._graph
@@ -950,6 +980,8 @@ class Root:
             g.description = None
         elif k == "meta":
             g.meta = None
+        elif k == "reference_height":
+            g.reference_height = None
         elif k == "name":
             g.source = None
 
@@ -1460,6 +1492,7 @@ def _subgraph(graph: Graph, names: Sequence[str]) -> Graph:
         frames=graph.frames,
         meta=copy.deepcopy(graph.meta),
         description=graph.description,
+        reference_height=graph.reference_height,
         source=graph.source,
     )
     return g
@@ -1703,6 +1736,8 @@ def to_python(src: "Graph | Mapping[str, Any] | str | Path", *, module: str = "n
         lines.append(f'{module}.root()["description"].setValue({_py(g.description)})')
     if g.frames is not None:
         lines.append(f'{module}.root()["frames"].setValue({_py(g.frames)})')
+    if g.reference_height is not None:
+        lines.append(f'{module}.root()["reference_height"].setValue({g.reference_height})')
     if g.meta is not None:
         lines.append(f'{module}.root()["meta"].setValue({_py(g.meta)})')
     if len(lines) > head:
@@ -1734,6 +1769,8 @@ def to_python(src: "Graph | Mapping[str, Any] | str | Path", *, module: str = "n
             args.append(f"label={_py(spec.label)}")
         if spec.disable:
             args.append("disable=True")
+        if spec.absolute_pixels:
+            args.append(f"absolute_pixels={_py(spec.absolute_pixels)}")
         for k in ("xpos", "ypos"):
             if spec.meta and k in spec.meta:
                 args.append(f"{k}={_py(spec.meta[k])}")

@@ -37,22 +37,30 @@ def near(a: np.ndarray, b: np.ndarray, px: int) -> np.ndarray:
 
 
 def test_beachball_multipart_outline_follows_silhouette(shared_data, tmp_path):
+    """The outer line sits on the beauty's visible (alpha) edge, not on the depth pass's, which reaches
+    about 20 px further out; its width is the graph's 2.5 px at 270 lines, scaled to the 1556-line frame."""
     bb = shared_data / "Beachball" / "multipart.####.exr"
     out = tmp_path / "bb.####.png"
     assert main(["run", str(OUTLINE), "--input", str(bb), "--frames", "1-4", "--output", str(out), "-q"]) == 0
+    half_width = 2.5 * 1556 / 270 / 2
     for f in range(1, 5):
         png = read_image(str(tmp_path / f"bb.{f:04d}.png"))
         assert png.shape == (1556, 2048, 4)
         lines = png[..., 3] > 0.5
         lines &= png[..., :3].max(-1) < 0.1  # black line pixels
-        aovs = read_aovs(str(bb), f, roles=["depth"])
-        silhouette = boundary(np.isfinite(np.where(aovs["Z"] > 0, aovs["Z"], np.inf)))
+        aovs = read_aovs(str(bb), f, roles=["beauty", "depth"], depth_coverage=False)  # the depth pass as stored
+        visible = boundary(aovs["A"] > 0.5)
+        depth_edge = boundary(np.isfinite(np.where(aovs["Z"] > 0, aovs["Z"], np.inf)))
         assert lines.sum() > 1000
-        # lines follow the silhouette: nearly all line pixels are on it, and it is covered
-        assert near(lines, silhouette, 3).sum() / lines.sum() > 0.97
-        assert near(silhouette, lines, 3).sum() / silhouette.sum() > 0.97
+        # lines follow the visible edge: nearly all line pixels are within a half width of it, and it is covered
+        assert near(lines, visible, half_width + 1.5).sum() / lines.sum() > 0.97
+        assert near(visible, lines, 2).sum() / visible.sum() > 0.97
+        # and they keep off the depth pass's own silhouette, out in the empty background
+        to_visible = cv2.distanceTransform((~visible).astype(np.uint8), cv2.DIST_L2, 3)[lines]
+        to_depth = cv2.distanceTransform((~depth_edge).astype(np.uint8), cv2.DIST_L2, 3)[lines]
+        assert np.median(to_visible) <= half_width and np.median(to_depth) > 2 * np.median(to_visible) + 5
         # flat regions stay clean: nothing far from the ball
-        far = ~cv2.dilate(silhouette.astype(np.uint8), np.ones((41, 41), np.uint8)).astype(bool)
+        far = ~cv2.dilate(visible.astype(np.uint8), np.ones((41, 41), np.uint8)).astype(bool)
         assert not (lines & far).any()
 
 
@@ -93,8 +101,11 @@ def test_blender_multilayer_outline(tmp_path):
     for f, path in enumerate(files, start=1):
         png = read_image(str(path))
         assert png.shape == (90, 160, 4)
-        lines = png[..., :3].max(-1) < 0.08
-        aovs = read_aovs(str(BLENDER), f, roles=["id", "depth"])
+        aovs = read_aovs(str(BLENDER), f, roles=["id", "depth", "beauty"])
+        # line pixels: darkened against the beauty (at 90 lines the graph's 2.5 px at 270 are 0.83 px wide);
+        # read_image decodes the PNG's sRGB to linear, like the beauty
+        beauty = np.clip(np.dstack([aovs[c] for c in aovs.role("beauty")[:3]]), 0, 1)
+        lines = png[..., :3].sum(-1) < 0.6 * beauty.sum(-1)
         assert aovs.meta.normal_space == "world" or True  # normals unused here
         ids = aovs["ViewLayer.IndexOB.X"]
         sil = boundary(ids > 0.5)  # objects against the sky (depth 1e10)

@@ -136,12 +136,14 @@ def test_fallback_needs_a_world_light_for_world_normals(tmp_path):
 
 
 @pytest.mark.skipif(not (BLENDER / "shot.0001.exr").exists(), reason="Blender fixture missing")
-def test_blender_world_normals_fall_back(tmp_path, caplog):
+def test_blender_world_normals_use_the_recovered_camera(tmp_path, caplog):
     g = graph(str(BLENDER / "shot.####.exr"), ink={"layers": True}, paper={"width": 160, "height": 90})
     ev = Evaluator(g)
     with caplog.at_level(logging.WARNING, logger="npr_comp"):
         outs = [ev.evaluate(None, f)["ink"] for f in (1, 2, 3, 4)]
-    assert len(ink_warnings(caplog, "depth and id edges")) == 1
+    # the camera comes from the Position pass, so the silhouettes are V·N ones (no depth/id fallback)
+    assert not ink_warnings(caplog, "depth and id edges")
+    assert "camera" in outs[0].meta.derived and "DLT" in outs[0].meta.derived["camera"]
     assert ev.computed["paper"] == 1
     lines = outs[0]["ink.lines"]
     assert (lines < 0.5).mean() > 0.005  # object outlines were drawn

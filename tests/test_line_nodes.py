@@ -16,6 +16,7 @@ from npr_comp.cli import main
 from npr_comp.evaluate import Evaluator
 from npr_comp.graph import Graph, load_graph
 from npr_comp.image import Image, ImageMeta
+from npr_comp.io.aovs import read_aovs
 from npr_comp.io.images import read_image, write_image
 from npr_comp.registry import Context, registry
 from npr_comp.testing import write_sphere_sequence
@@ -30,7 +31,12 @@ def seq(tmp_path_factory) -> str:
 
 
 def evaluate(nodes: dict, out: str, frame: int | None = 1) -> Image:
-    g = Graph.from_dict({"version": 1, "nodes": nodes, "outputs": {"main": out}})
+    """Evaluate ``out``; pixel-sized knobs are in the pixels of the (first) Read's frames, as the tests give them."""
+    doc = {"version": 1, "nodes": nodes, "outputs": {"main": out}}
+    reads = [n["params"]["file"] for n in nodes.values() if n["op"] == "Read"]
+    if reads:
+        doc["reference_height"] = read_aovs(reads[0], frame or 1).shape[0]
+    g = Graph.from_dict(doc)
     return next(iter(Evaluator(g).evaluate(["main"], frame).values()))
 
 
@@ -301,6 +307,94 @@ def test_beachball_outline(shared_data):
     assert img["lines"].max() == 1.0 and np.isfinite(img["R"]).all()
 
 
+def _contour_points(alpha: np.ndarray, level: float = 0.5) -> np.ndarray:
+    """(row, col) points where ``alpha`` crosses ``level`` between 4-neighbours (linear interpolation)."""
+    a = np.nan_to_num(np.asarray(alpha, np.float64), nan=0.0)
+    pts = []
+    for axis in (0, 1):
+        a0, a1 = (a[:-1], a[1:]) if axis == 0 else (a[:, :-1], a[:, 1:])
+        r, c = np.nonzero((a0 > level) != (a1 > level))
+        t = np.clip((level - a0[r, c]) / (a1[r, c] - a0[r, c]), 0.0, 1.0)
+        pts.append(np.stack([r + t, c], 1) if axis == 0 else np.stack([r, c + t], 1))
+    return np.concatenate(pts)
+
+
+def _distance_to_contour(line: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    from scipy.spatial import cKDTree
+
+    return cKDTree(_contour_points(alpha)).query(np.argwhere(line).astype(np.float64))[0]
+
+
+def test_beachball_silhouette_on_the_visible_edge(shared_data):
+    """Issue 11: Beachball's depth reaches ~20 px past the beauty's anti-aliased alpha; the line follows the alpha."""
+    from npr_comp.io.aovs import read_aovs
+
+    img = read_aovs(str(shared_data / "Beachball" / "multipart.0001.exr"), frame=1, depth_coverage=False)
+    alpha = img[img.role("beauty")[3]]
+    assert alpha.min() < 0.999  # a real coverage
+    knobs = {"width": 2.5, "aa": "smooth", "inner_scale": 0.5, "min_pixels": 6}  # graphs/outline.json's
+    line = run("Outline", img, **knobs)["lines"] > 0.5
+    d = _distance_to_contour(line, alpha)
+    assert line.sum() > 3000 and d.max() <= 2.5 and np.median(d) <= 1.0
+    old = run("Outline", img, silhouette_source="depth", **knobs)["lines"] > 0.5
+    assert np.median(_distance_to_contour(old, alpha)) > 10  # the depth silhouette floats off the visible edge
+    masked = read_aovs(str(shared_data / "Beachball" / "multipart.0001.exr"), frame=1)  # depth_coverage: the Read's
+    assert "depth" in masked.meta.derived  # default masks depth by the alpha, so even the depth silhouette is
+    on_depth = run("Outline", masked, silhouette_source="depth", **knobs)["lines"] > 0.5  # on the visible edge
+    assert np.median(_distance_to_contour(on_depth, alpha)) <= 1.5
+
+
+def _disk_image(alpha_radius: float = 14.3, depth_radius: float = 19.0, opaque: bool = False) -> Image:
+    """A beauty with an anti-aliased disk alpha in front of a wider depth disk, a nearer box and a crease inside."""
+    h, w = 60, 70
+    cy, cx = 30.2, 35.3
+    yy, xx = np.mgrid[:h, :w].astype(np.float64) + 0.5
+    d = np.hypot(yy - cy, xx - cx)
+    alpha = np.ones((h, w), np.float32) if opaque else np.clip(alpha_radius - d + 0.5, 0, 1).astype(np.float32)
+    z = np.where(d < depth_radius, 6.0, np.inf).astype(np.float32)
+    z[26:34, 31:39] = 4.0
+    n = np.zeros((3, h, w), np.float32)
+    n[2] = 1.0
+    n[0][:, 40:], n[2][:, 40:] = 1.0, 0.0  # a 90 degree crease at column 40
+    ids = np.where(np.isfinite(z), 1.0, 0.0).astype(np.float32)
+    rgb = np.full((h, w), 0.5, np.float32) * alpha
+    planes = {"R": rgb, "G": rgb, "B": rgb, "A": alpha, "Z": z, "id": ids, "N.X": n[0], "N.Y": n[1], "N.Z": n[2]}
+    roles = {"beauty": ("R", "G", "B", "A"), "depth": ("Z",), "id": ("id",), "normal": ("N.X", "N.Y", "N.Z")}
+    return Image(planes, ImageMeta(roles=roles, normal_space="camera")), d
+
+
+@pytest.mark.parametrize("draw", [True, False])
+def test_outline_silhouette_follows_the_alpha(draw):
+    img, d = _disk_image()
+    out = run("Outline", img, width=1, aa="none", draw=draw)
+    line = out["lines"] > 0.5
+    rim = line & (d > 9) & (np.abs(np.arange(70) - 39.5) > 1.5)[None, :]  # off the crease
+    assert rim.sum() > 60 and np.abs(d[rim] - 14.3).max() <= 1.0  # on the alpha's visible edge
+    assert not line[np.abs(d - 19.0) <= 2.0].any()  # not on the depth disk's edge, nor id's, nor the crease there
+    assert line[26:34, 31:39].sum() >= 20  # the nearer box inside the visible part keeps its line
+    assert line[(d < 13) & (np.abs(np.arange(70) - 39.5) < 1)[None, :]].sum() > 5  # the crease inside too
+    old = run("Outline", img, width=1, aa="none", draw=draw, silhouette_source="depth")["lines"] > 0.5
+    assert np.abs(d[old & (d > 9) & (d < 21)] - 19.0).min() <= 1.0  # before: the depth disk's edge
+    if draw:
+        assert out["A"][np.abs(d - 19.0) <= 1.0].max() == 0.0  # the empty background stays empty
+
+
+def test_outline_opaque_alpha_is_unchanged_and_knob_checked(caplog):
+    img, _ = _disk_image(opaque=True)
+    for aa in ("none", "smooth"):
+        ref = run("Outline", img, aa=aa, silhouette_source="depth")
+        got = run("Outline", img, aa=aa)
+        assert all(np.array_equal(ref[c], got[c]) for c in ("R", "G", "B", "A", "lines"))
+    nt = registry()["Outline"]
+    with pytest.raises(Exception, match="silhouette_source"):
+        nt.resolve_params({"silhouette_source": "ids"})
+    rgb_only = img.with_meta(roles={**img.meta.roles, "beauty": ("R", "G", "B")})
+    with caplog.at_level("WARNING"):
+        out = run("Outline", rgb_only, silhouette_source="alpha")
+    assert "no alpha" in caplog.text
+    assert np.array_equal(out["lines"], run("Outline", rgb_only, silhouette_source="depth")["lines"])
+
+
 def test_bright_rings_nan_inf_through_nodes(shared_data):
     from npr_comp.io.exr import read_exr
 
@@ -549,9 +643,9 @@ def test_pencil_on_blender_world_normals_without_camera(tmp_path, capsys):
     png = read_image(str(tmp_path / "p.0001.png"))
     assert png.shape == (90, 160, 4) and np.isfinite(png).all() and png[..., :3].std() > 0.02
     capsys.readouterr()
-    assert main(argv) == 1  # no world light: one line naming the knobs to set
+    assert main(argv) == 0  # no light: the camera from the Position pass places the default key light
     err = capsys.readouterr().err
-    assert "light_space=world" in err and "light_direction" in err
+    assert "camera from the position pass" in err and "(camera space)" in err
     img = evaluate({"read": {"op": "Read", "params": {"file": str(BLENDER)}},
                     "p": {"op": "Pencil", "inputs": {"image": "read"},
                           "params": {"tone": "luminance", "direction": "screen", "channel": "t"}}}, "p")

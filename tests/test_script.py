@@ -145,7 +145,7 @@ def test_knob_values_defaults_and_indices(s):
     o["color"].resetToDefault()
     assert "color" not in s.graph().nodes["Outline1"].params
     assert list(o.knobs())[:2] == ["depth_threshold", "normal_threshold"]
-    assert list(o.knobs())[-6:] == list(nuke.NODE_KNOBS)
+    assert list(o.knobs())[-len(nuke.NODE_KNOBS):] == list(nuke.NODE_KNOBS)
     assert o["width"].unit() == "px" and o["width"].max() == 256.0 and o["width"].tooltip()
     with pytest.raises(KnobError, match="not an array knob"):
         o["width"].value(0)

@@ -166,7 +166,7 @@ def test_nan_and_zero_normals_give_defined_output(shot):
     ("SpecularRamp", ["N"], "normal"),
     ("Hellboy", ["N"], "normal"),
     ("SinCity", ["id"], "id"),
-    ("Liquid", ["backZ"], "backdepth"),
+    ("Liquid", ["N"], "normal"),
 ])
 def test_a_missing_role_is_named(tmp_path, op, drop, role):
     write_shot(tmp_path, drop=drop)
@@ -174,6 +174,18 @@ def test_a_missing_role_is_named(tmp_path, op, drop, role):
     params = {"source": "normal"} if op == "CelShade" else {}
     with pytest.raises(ChannelError, match=f"no '{role}' AOV.*channels present"):
         run(op, img, **params)
+
+
+def test_liquid_without_backdepth_renders_without_thin_regions(tmp_path, caplog):
+    write_shot(tmp_path, drop=["backZ"])
+    img = read_aovs(str(tmp_path / "shot.0001.exr"))
+    with caplog.at_level("WARNING", logger="npr_comp"):
+        out = run("Liquid", img)
+    assert np.isfinite(out.stack(["R", "G", "B", "A"])).all()
+    assert "no backdepth AOV: thin regions are off (render the backdepth pass" in caplog.text
+    write_shot(tmp_path / "full")
+    full = run("Liquid", read_aovs(str(tmp_path / "full" / "shot.0001.exr")), thin_threshold=0.0)
+    np.testing.assert_array_equal(out["R"], full["R"])  # the same as thin regions switched off
 
 
 def test_no_header_light_falls_back_with_a_warning(tmp_path, caplog):
@@ -358,11 +370,16 @@ def test_world_normals_and_a_world_light_need_no_camera(shot, op):
         run(op, world_image(shot, camera=False), **extra)  # the header's light is camera space
 
 
-def test_world_normals_without_any_light_name_the_default_light(shot, caplog):
+def test_world_normals_without_light_or_camera_use_a_world_key_light(shot, caplog):
+    from npr_comp.nodes.shading import default_world_light
+
     world = world_image(shot, camera=False).with_meta(attributes={})
-    with pytest.raises(ChannelError, match=r"the default light .*camera space.*light_space=world"):
-        run("CelShade", world)
-    assert "using" not in caplog.text  # no fallback warning for a light that was not used
+    with caplog.at_level("WARNING", logger="npr_comp"):
+        got = run("CelShade", world)
+    # the example's world is Y-up (its ground faces +Y): the key light stands 60° above that ground
+    assert "world-space key light 60 deg above the ground of a Y-up world" in caplog.text
+    want = run("CelShade", world, light_direction=default_world_light("Y").tolist(), light_space="world")
+    np.testing.assert_array_equal(rgb(got), rgb(want))
 
 
 @pytest.mark.parametrize("op, what", [("SpecularRamp", "R·V"), ("Liquid", "n·v")])
@@ -385,8 +402,6 @@ def test_normals_are_only_fetched_where_used(shot):
     assert np.array_equal(rgb(b), rgb(run("SinCity", shot, mode="inverse_silhouette")))
     c = run("Decaudin", world, backface=False)
     assert np.array_equal(rgb(c), rgb(run("Decaudin", shot, backface=False)))
-    with pytest.raises(ChannelError, match="light_space=world"):
-        run("Decaudin", world)  # backface shadowing does need N·L
 
 
 @pytest.mark.parametrize("op", ["CelShade", "Decaudin", "SpecularRamp", "Spawn", "Hellboy", "SinCity"])
@@ -440,10 +455,11 @@ def test_graphs_run_on_blender_with_a_world_light(tmp_path, capsys, name, node):
     assert img.shape[:2] == (90, 160) and np.isfinite(img).all() and img.std() > 0.05
     if name == "sin_city":
         return  # silhouette-like modes need no light; shaded ones are covered above
-    # without a world-space light: an accurate error, no advice to relabel the normals
+    # without a light: the camera recovered from the Position pass places the default key light
     rc = main(common)
     err = capsys.readouterr().err
-    assert rc == 1 and "light_space=world" in err and "normal_space" not in err, err
+    assert rc == 0 and "derived what the file lacks: camera from the position pass" in err, err
+    assert "using [-0.45, 0.6, 0.66] (camera space)" in err
 
 
 def test_blender_cel_shading_is_world_space_lambert(tmp_path):

@@ -271,11 +271,13 @@ def test_shipped_graph_on_a_synthetic_exr(tmp_path, exr):
     g = load_graph(ROOT / "graphs" / "stylized_shadows.json")
     g.nodes["read"].params["file"] = str(exr)
     g.nodes["write"].params["file"] = str(tmp_path / "sheet.####.png")
+    h, w = 60, 100
+    g.reference_height = h  # the knobs in this frame's pixels (a 60-line frame would scale them by 60/270)
     Evaluator(g, release=True).evaluate(frame=1)
     img = read_image(str(tmp_path / "sheet.0001.png"))
-    h, w = 60, 100
-    assert img.shape[1] == 5 * w + 6 * 6 and img.std() > 0.01
+    gap = g.nodes["sheet"].params.get("gap", 8)
+    assert img.shape[1] == 5 * w + 6 * gap and img.std() > 0.01
     # the five panels differ (each knob changes the shadow)
-    panels = [img[6:6 + h, 6 + k * (w + 6):6 + k * (w + 6) + w] for k in range(5)]
+    panels = [img[gap:gap + h, gap + k * (w + gap):gap + k * (w + gap) + w] for k in range(5)]
     for k in range(1, 5):
         assert np.abs(panels[k].astype(float) - panels[0]).mean() > 1e-3, k

@@ -13,17 +13,19 @@ import math
 import os
 import re
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from ..camera import camera_from_attributes, view_vectors, world_to_camera_normals
 from ..errors import ChannelError, InputError, ParamError, SequenceError
-from ..image import ROLES, Camera, Image, ImageMeta
-from ..ops.depth import parse_depth_background
+from ..image import ROLES, Camera, Image, ImageMeta, missing_role_hint
+from ..ops.depth import canonical_depth, parse_depth_background
 from .exr import ExrInfo, probe_exr, read_exr
 from .images import FORMATS as IMAGE_FORMATS
 from .images import read_image
+from .derived import DERIVABLE, ID_CHANNEL, NORMAL_CHANNELS, derive_ids, derive_normals, pick, real_alpha, solve_camera
 from .roles import detect_roles
 from .sequence import frame_path, parse_pattern
 
@@ -33,6 +35,8 @@ __all__ = ["NORMAL_SPACES", "read_aovs", "resolve_path", "describe"]
 NORMAL_SPACES = ("auto", "camera", "world", "unknown")
 
 _EXR_MAGIC = b"\x76\x2f\x31\x01"
+#: Alpha at and above which a pixel shows its surface (the visible edge is the 0.5 coverage contour).
+COVERED = 0.5
 _BLENDER_NORMAL = re.compile(r".+\.Normal\.[XYZ]")
 # Header attributes that describe the file rather than this one view's image.
 _DROP_ATTRS = {"multiView"}
@@ -106,9 +110,10 @@ def _present(names: Sequence[str]) -> str:
 def _missing_roles(source: str, missing: Sequence[str], names: Sequence[str], view: str | None) -> ChannelError:
     where = f" (view '{view}')" if view else ""
     what = "AOV" if len(missing) == 1 else "AOVs"
+    hints = "; ".join(missing_role_hint(m) for m in missing)
     return ChannelError(
-        f"{source}: no {', '.join(repr(m) for m in missing)} {what}{where}; channels present: {_present(names)}"
-        f" (name the channels with --aov ROLE=CHANNEL or the Read node's 'aovs' knob)"
+        f"{source}: no {', '.join(repr(m) for m in missing)} {what}{where}: {hints}, or name the channels with "
+        f"--aov ROLE=CHANNEL (the Read node's 'aovs' knob); channels present: {_present(names)}"
     )
 
 
@@ -125,6 +130,8 @@ def read_aovs(
     normal_space: str = "auto",
     fill: float = 0.0,
     info: ExrInfo | None = None,
+    derive: Iterable[str] = (),
+    depth_coverage: bool = True,
 ) -> Image:
     """Read a render's AOVs (one frame, one view) as an :class:`~npr_comp.image.Image`.
 
@@ -168,6 +175,20 @@ def read_aovs(
         Value of pixels outside a part's data window.
     info : ExrInfo, optional
         Headers already probed for this file.
+    derive : iterable of str
+        What to derive when the file lacks it (:mod:`npr_comp.io.derived`):
+        ``"camera"`` (from the position pass, when the header has no
+        camera), ``"normal"`` (from depth) and ``"id"`` (regions of depth
+        and alpha). The channels a derivation uses are read too; what was
+        derived is recorded in ``meta.derived``.
+    depth_coverage : bool
+        Where the beauty has a real alpha (some pixel below 0.999), depth
+        where alpha is below :data:`COVERED` (0.5) becomes background: the
+        visible edge of a surface is its half-coverage contour, and a
+        motion-blurred or padded depth pass reaches further (OpenEXR's
+        Beachball, by about 20 px of faint blur fringe), so looks would
+        shade and outline a halo. The beauty's alpha is read for it whenever
+        depth is; recorded in ``meta.derived["depth"]``.
 
     Returns
     -------
@@ -236,15 +257,52 @@ def read_aovs(
             selected += all_roles.get(r, ())
         selected += chan_list or []
         selected = list(dict.fromkeys(selected))
-    planes = read_exr(source, channels=selected, view=view, fill=fill, info=info)
-    got_roles = {r: c for r, c in all_roles.items() if all(ch in planes for ch in c)}
 
     view_parts = [p.index for p in info.parts if info.views and p.view == (view or info.hero)]
     attr_part = view_parts[0] if view_parts else 0
     attrs = {k: v for k, v in info.parts[attr_part].attributes.items() if k not in _DROP_ATTRS}
     camera = camera_from_attributes(attrs)
     pixel_aspect = _pixel_aspect(attrs.get("pixelAspectRatio"))
+    plan = _DerivePlan.make(set(_names(derive)), all_roles, camera)
+    asked = set(selected)
+    selected = list(dict.fromkeys(selected + plan.reads))
+    zname = all_roles.get("depth", (None,))[0]
+    alpha_name = (all_roles.get("beauty", ())[3:4] or (None,))[0]
+    if depth_coverage and zname in selected and alpha_name is not None:
+        selected.append(alpha_name)  # to tell the visible surfaces from the depth pass's padding
+    planes = read_exr(source, channels=selected, view=view, fill=fill, info=info)
+    got_roles = {r: c for r, c in all_roles.items() if all(ch in planes for ch in c)}
+    derived: dict[str, str] = {}
+    if depth_coverage and zname in planes and alpha_name in planes:
+        masked = _mask_depth_by_alpha(planes, zname, planes[alpha_name], depth_bg)
+        if masked:
+            derived["depth"] = (f"masked by the beauty's alpha: {masked} pixels of depth where alpha < {COVERED} "
+                                f"(outside the visible edge) are background")
+    if plan.camera:
+        solved = solve_camera(pick(planes, all_roles["position"]), pixel_aspect=pixel_aspect)
+        if solved is not None:
+            camera, derived["camera"] = solved.camera, solved.note
     space = _resolve_normal_space(normal_space, attrs, got_roles.get("normal", ()), planes, camera, pixel_aspect)
+    if plan.normal or plan.id:
+        far = camera.far if camera is not None else None
+        z = canonical_depth(planes[zname], background=depth_bg, far=far) if zname in planes else None
+        if plan.normal and z is not None:
+            part, stored = mapping[zname]
+            half = any(c.name == stored and c.pixel_type == "half" for c in info.parts[part].channels)
+            new, derived["normal"] = derive_normals(z, camera, pixel_aspect,
+                                                    "recovered" if "camera" in derived else "file's", quantized=half)
+            planes.update(new)
+            got_roles["normal"], space = NORMAL_CHANNELS, "camera"
+        if plan.id:
+            alpha = pick(planes, all_roles.get("beauty", ())[3:4])
+            alpha = alpha if real_alpha(alpha) else None
+            if z is not None or alpha is not None:
+                new, derived["id"] = derive_ids(z, alpha)
+                planes.update(new)
+                got_roles["id"] = (ID_CHANNEL,)
+    for helper in set(planes) - asked - set(NORMAL_CHANNELS) - {ID_CHANNEL}:
+        del planes[helper]  # read only to derive something (P for the camera, alpha for the coverage)
+    got_roles = {r: c for r, c in got_roles.items() if all(ch in planes for ch in c)}
     meta = ImageMeta(
         roles=got_roles,
         frame=frame,
@@ -256,8 +314,56 @@ def read_aovs(
         normal_space=space,
         source=source,
         view=view or info.hero,
+        derived=derived,
     )
     return Image(planes, meta)
+
+
+def _mask_depth_by_alpha(planes: dict[str, np.ndarray], zname: str, alpha: np.ndarray, policy: str) -> int:
+    """Set depth to background where a real alpha is below :data:`COVERED`; returns how many surface pixels changed."""
+    a = np.asarray(alpha)
+    if not (a < 0.999).any():
+        return 0
+    z = planes[zname]
+    with np.errstate(invalid="ignore"):
+        hidden = (a < COVERED) & np.isfinite(z) & (z > 0) & (z < 1e9) if policy == "auto" else (a < COVERED)
+    n = int(np.count_nonzero(hidden))
+    if n:
+        # the file's own convention for "no surface": 0 for a zero-background file, else +inf
+        uses_zero = policy == "zero" or (policy == "auto" and bool((z <= 0).any()))
+        z = z.copy()
+        z[hidden] = np.float32(0.0) if uses_zero else np.float32(np.inf)
+        planes[zname] = z
+    return n
+
+
+@dataclass(frozen=True)
+class _DerivePlan:
+    """What :func:`read_aovs` derives for a frame, decided from the header alone, and the channels it reads for it."""
+
+    camera: bool = False
+    normal: bool = False
+    id: bool = False
+    reads: list[str] = field(default_factory=list)
+
+    @classmethod
+    def make(cls, derive: set[str], roles: Mapping[str, tuple[str, ...]], camera: Camera | None) -> "_DerivePlan":
+        unknown = derive - {"camera", *DERIVABLE}
+        if unknown:
+            raise ParamError(f"cannot derive {', '.join(sorted(unknown))}: derivable are camera, {', '.join(DERIVABLE)}")
+        normal = "normal" in derive and "normal" not in roles and "depth" in roles
+        beauty = roles.get("beauty", ())
+        ids = "id" in derive and "id" not in roles and ("depth" in roles or len(beauty) >= 4)
+        # Derived normals are better with the true field of view, so they ask for the camera too.
+        want_camera = ("camera" in derive or normal) and camera is None and "position" in roles
+        reads: list[str] = []
+        if want_camera:
+            reads += roles["position"]
+        if normal or ids:
+            reads += roles.get("depth", ())
+        if ids:
+            reads += beauty[3:4]
+        return cls(want_camera, normal, ids, reads)
 
 
 def _pixel_aspect(value: Any) -> float:
@@ -451,8 +557,20 @@ def describe(path: str | os.PathLike[str]) -> str:
         lines.append(f"roles{f' [{v}]' if v else ''}: {text}")
     attrs = info.parts[0].attributes
     camera = camera_from_attributes(attrs)
-    if camera is None:
-        lines.append("camera: none")
+    hero_roles = detect_roles(list(info.view_channels(None)))
+    recovered = None
+    if camera is None and "position" in hero_roles:
+        planes = read_exr(source, channels=list(hero_roles["position"]), info=info)
+        recovered = solve_camera(pick(planes, hero_roles["position"]),
+                                 pixel_aspect=_pixel_aspect(attrs.get("pixelAspectRatio")))
+    if camera is None and recovered is None:
+        lines.append("camera: none in the header" + (" (the position pass does not fit a pinhole camera)"
+                                                     if "position" in hero_roles else " and no position pass to recover it from"))
+    elif camera is None:
+        c = recovered.camera
+        eye = np.linalg.inv(c.world_to_camera)[:3, 3]
+        lines.append(f"camera: none in the header; recovered {recovered.note}")
+        lines.append("  eye (world): " + _fmt_value(eye))
     else:
         bits = [camera.projection]
         if camera.yfov is not None:
@@ -465,6 +583,10 @@ def describe(path: str | os.PathLike[str]) -> str:
         if camera.world_to_camera is not None:
             eye = np.linalg.inv(camera.world_to_camera)[:3, 3]
             lines.append("  eye (world): " + _fmt_value(eye))
+    derivable = [f"{r} from {src}" for r, src in DERIVABLE.items()
+                 if r not in hero_roles and any(x in hero_roles for x in ("depth", "beauty") if x in src)]
+    if derivable:
+        lines.append("derived when a node requires it: " + "; ".join(derivable))
     notable = [(k, attrs[k]) for k in _NOTABLE if k in attrs]
     if notable:
         lines.append("attributes:")

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..camera import view_vectors, world_to_pixel
 from ..errors import InputError, ParamError
-from ..image import Camera, Image, ImageMeta
+from ..image import Camera, Image, ImageMeta, missing_role_hint
 from ..ops import effects as ops
 from ..ops import shading as sh
 from ..ops.depth import canonical_depth
@@ -27,16 +27,14 @@ from .shading import (check_ramp, finish, light_params, load_ramp, raw_normal_pl
 # Liquid
 # ---------------------------------------------------------------------------
 def _liquid_needs(p: Mapping[str, Any]) -> list[str]:
-    needs = ["normal", "depth"]
-    if p["thin_threshold"] > 0:
-        needs.append("backdepth")
-    return needs
+    return ["normal", "depth"]
 
 
 @node(
     "Liquid",
-    inputs=[Input("image", needs=_liquid_needs, optional_needs=("id", "beauty"),
-                  doc="AOVs: normals, depth, backZ (farthest back face) for thin regions, ids to pick the liquid.")],
+    inputs=[Input("image", needs=_liquid_needs, optional_needs=("id", "beauty", "backdepth"),
+                  doc="AOVs: normals, depth, backZ (farthest back face) for thin regions (without it: no thin "
+                      "regions, warned), ids to pick the liquid.")],
     params=[
         Param.floats("ids", [], doc="Liquid object ids; empty: the header's npr:foregroundIds, else every surface."),
         Param.color("body_color", [0.2, 0.45, 0.85], doc="C_body."),
@@ -76,7 +74,10 @@ def liquid(ctx: Context, image: Image, *, ids: list[float], body_color: list[flo
     thick = None
     thr = thin_threshold
     depth = get_depth(image)
-    if thin_threshold > 0:
+    if thin_threshold > 0 and not image.has_role("backdepth"):
+        ctx.warn_once("backdepth", f"no backdepth AOV: thin regions are off ({missing_role_hint('backdepth')}; "
+                      f"thin_threshold 0 silences this)")
+    elif thin_threshold > 0:
         back = canonical_depth(image.role_plane("backdepth"), background=image.meta.depth_background,
                                far=cam.far if cam is not None else None)
         thick = ops.thickness(depth, back)

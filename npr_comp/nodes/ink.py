@@ -30,6 +30,7 @@ from .shading import check_light_direction
 
 #: Channel of XuanPaper's fibre density (InkWash's bleeding reads it).
 FIBRES = "paper.fibres"
+PAPER_SCALE = "npr:paperPixelScale"
 #: Light used when neither a knob nor the header gives one (towards the upper right front).
 DEFAULT_LIGHT = (0.4, 0.6, 0.7)
 
@@ -123,7 +124,10 @@ def xuan_paper_node(ctx: Context, format: Image | None, *, width: int, height: i
     planes["A"] = np.ones((h, w), np.float32)
     planes[FIBRES] = fib
     meta = format.meta.evolve(roles={}) if format is not None else ImageMeta()
-    return Image(planes, meta.evolve(roles={"beauty": RGBA}))
+    # The pixel scale its knobs were applied at (1: a tile at reference resolution), so InkWash resamples
+    # the paper by the rest of the frame's scale.
+    attrs = {**meta.attributes, PAPER_SCALE: ctx.pixel_scale}
+    return Image(planes, meta.evolve(roles={"beauty": RGBA}, attributes=attrs))
 
 
 # ---------------------------------------------------------------------------
@@ -151,14 +155,15 @@ def _view(shape: tuple[int, int], img: Image) -> tuple[tuple[np.ndarray, ...], n
 
 
 def _paper_terms(paper: Image | None, shape: tuple[int, int], fit: str, ink: tuple[float, ...],
-                 tint: tuple[float, ...]) -> tuple[tuple[np.ndarray, np.ndarray], np.ndarray | None]:
+                 tint: tuple[float, ...], scale: float = 1.0) -> tuple[tuple[np.ndarray, np.ndarray], np.ndarray | None]:
     """:func:`~npr_comp.ops.ink.ink_paper_terms` of the paper fitted to the frame, and its fibres.
 
     Memoised for the last paper image: the evaluator hands InkWash the same
     cached XuanPaper result on every frame, so the fit and the products run
-    once a sequence.
+    once a sequence. ``scale`` (the frame's pixel scale) resamples a tiled
+    paper, whose pixel-sized knobs are at the reference height, to the frame.
     """
-    key = (shape, fit, ink, tint)
+    key = (shape, fit, ink, tint, scale)
     c = _PAPER_CACHE
     if c and c[0] is paper and c[1] == key:
         return c[2], c[3]
@@ -167,8 +172,8 @@ def _paper_terms(paper: Image | None, shape: tuple[int, int], fit: str, ink: tup
         names = paper.role("beauty")
         prgb = np.empty((3,) + shape, np.float32).transpose(1, 2, 0)
         for i in range(3):  # a grey paper repeats its one channel
-            prgb[..., i] = paper_fit(paper[names[min(i, len(names) - 1)]], shape, mode=fit)
-        fib = paper_fit(paper[FIBRES], shape, mode=fit) if FIBRES in paper else None
+            prgb[..., i] = paper_fit(paper[names[min(i, len(names) - 1)]], shape, mode=fit, scale=scale)
+        fib = paper_fit(paper[FIBRES], shape, mode=fit, scale=scale) if FIBRES in paper else None
     terms = ops.ink_paper_terms(prgb, shape, ink_color=ink, paper_tint=tint)
     c[:] = [paper, key, terms, fib]
     return terms, fib
@@ -414,7 +419,8 @@ def ink_wash(ctx: Context, image: Image, paper: Image | None, *, light: list[flo
         coverage = image[image.role("beauty")[3]]
 
     ink_rgb = tuple(ink_color[:3] if ink == "custom" else ops.INK_TONES[ink])
-    terms, fib = _paper_terms(paper, shape, paper_fit, ink_rgb, tuple(paper_tint[:3]))
+    made_at = float(paper.meta.attributes.get(PAPER_SCALE, 1.0)) if paper is not None else 1.0
+    terms, fib = _paper_terms(paper, shape, paper_fit, ink_rgb, tuple(paper_tint[:3]), ctx.pixel_scale / made_at)
     rgba = np.empty((4,) + shape, np.float32).transpose(1, 2, 0)  # channel-planar: with_rgba copies nothing
     line_ids = ids if ((not use_vn) or boundary == "depth+id" or per) else None
     _, lay = ops.ink_wash(

@@ -13,6 +13,7 @@ from ..errors import ChannelError, InputError, ParamError
 from ..image import ROLES, Image
 from ..io import sequence
 from ..io.aovs import read_aovs
+from ..io.derived import DERIVABLE
 from ..io.exr import probe_exr, write_exr
 from ..io.images import FORMATS, write_image
 from ..ops.depth import parse_depth_background
@@ -100,6 +101,9 @@ def _read_fingerprint(params: Mapping[str, Any], ctx: Context) -> Any:
         Param.choice("normal_space", "auto", ["auto", "camera", "world"],
                      doc="Space of the normal AOV; auto: header attribute, naming, then which way visible normals face."),
         Param.float("fill", 0.0, doc="Value of pixels outside the data window."),
+        Param.bool("depth_coverage", True, doc="Where the beauty has a real alpha, depth where alpha < 0.5 is "
+                   "background: the visible edge is the half-coverage contour, and depth passes reach beyond it "
+                   "(motion-blur fringes, padding; Beachball by about 20 px)."),
         Param.floats("world_to_camera", [], doc="Camera matrix overriding the header's worldToCamera: 16 numbers, "
                      "OpenEXR's convention (row vectors, camera looking along +z); [] = from the file.").with_check(_check_matrix),
         Param.floats("world_to_ndc", [], doc="Projection overriding the header's worldToNDC: 16 numbers, OpenEXR's "
@@ -114,7 +118,7 @@ def _read_fingerprint(params: Mapping[str, Any], ctx: Context) -> Any:
     fingerprint=_read_fingerprint,
 )
 def read(ctx: Context, *, file: str, view: str, aovs: Any, depth_background: str, normal_space: str,
-         fill: float, world_to_camera: list[float], world_to_ndc: list[float], yfov: float, near: float,
+         fill: float, depth_coverage: bool, world_to_camera: list[float], world_to_ndc: list[float], yfov: float, near: float,
          far: float) -> Image:
     """Read AOVs from an EXR (or image) file or one frame of a sequence.
 
@@ -147,9 +151,14 @@ def read(ctx: Context, *, file: str, view: str, aovs: Any, depth_background: str
         normal_space=normal_space,
         fill=fill,
         info=info,
+        derive=_to_derive(need, bool(overrides)),
+        depth_coverage=depth_coverage,
     )
     available = tuple(info.view_channels(view or None)) if info is not None else img.names
     meta = img.meta.evolve(frame=ctx.frame, available=available)
+    if img.meta.derived:
+        ctx.warn_once("derived", "derived what the file lacks: " + "; ".join(
+            f"{k} {v.split(':')[0]}" for k, v in img.meta.derived.items()) + " (npr-comp info FILE shows the details)")
     if overrides:
         attrs = dict(img.meta.attributes)
         attrs.update(overrides)
@@ -158,6 +167,15 @@ def read(ctx: Context, *, file: str, view: str, aovs: Any, depth_background: str
         x0, y0, x1, y1 = info.display_window
         return Image({}, meta, shape=(y1 - y0 + 1, x1 - x0 + 1))
     return Image(img.channels, meta)
+
+
+def _to_derive(need: Mapping[str, Any], camera_given: bool) -> list[str]:
+    """What the Read derives when the file lacks it: the derivable roles some node requires, and the camera
+    (from the position pass) when normals or positions are used and no camera knob is set."""
+    out = sorted(set(need.get("required", ())) & set(DERIVABLE))
+    if not camera_given and (need.get("all") or {"normal", "position"} & set(need.get("roles", ()))):
+        out.append("camera")
+    return out
 
 
 def _camera_overrides(w2c: list[float], w2n: list[float], yfov: float, near: float, far: float) -> dict[str, Any]:

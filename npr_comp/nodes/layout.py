@@ -20,7 +20,7 @@ _N = 8
             for i in range(_N)],
     params=[
         Param.int("columns", 0, min=0, max=_N, doc="Panels per row; 0: all in one row."),
-        Param.int("gap", 8, min=0, max=1024, unit="px", doc="Space between panels and around them."),
+        Param.int("gap", 8, min=0, max=1024, unit="px", pixel_sized=True, doc="Space between panels and around them."),
         Param.color("background", [1.0, 1.0, 1.0, 1.0], doc="Colour of the gaps (linear RGBA)."),
         Param.channels("labels", [], doc="A caption per panel (drawn under it); empty: none."),
         Param.float("label_size", 0.5, min=0.05, max=10.0, doc="Caption size (OpenCV font scale)."),

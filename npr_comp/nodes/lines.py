@@ -24,8 +24,10 @@ from ..registry import Context, Input, Param, node
 from ._common import foreground_ids, get_depth, get_ids, get_normals, get_rgba, with_matte, with_rgba
 
 _CHANNEL_DOC = "Name of the output matte channel (added to the image; other channels pass through)."
-_OPERATOR_DOC = ("Edge operator: neighbour (4-neighbour differences, exact, fastest), sobel, scharr (3x3 gradients, "
-                 "thinned), laplacian (depth: second difference of inverse depth, immune to grazing planes).")
+_OPERATOR_DOC = ("Edge operator: planar (depth: the neighbour steps that no locally planar surface explains, so floors "
+                 "seen at a grazing angle give no lines; normals/colour: as neighbour), neighbour (4-neighbour "
+                 "differences, exact, fastest; a grazing floor fires towards the horizon), sobel, scharr (3x3 "
+                 "gradients, thinned), laplacian (depth: second difference of inverse depth, immune to grazing planes).")
 _AA_DOC = ("Anti-aliasing: none (binary), fast (chamfer distance, 1/16 px), exact (Euclidean distance transform), "
            "smooth (traced chains smoothed and drawn at 4x4 supersampling; no staircase).")
 _LINE_COLOR = [0.0, 0.0, 0.0, 1.0]
@@ -126,7 +128,7 @@ _coverage = ops._coverage_of  # sparse line coverage of a uint8 or bool mask, an
     params=[
         Param.float("threshold", 0.05, min=1e-6, max=1e6, unit="relative",
                     doc="Relative depth jump that makes an edge (0.05 = 5 %); scale-invariant."),
-        Param.choice("operator", "neighbour", ops.EDGE_OPERATORS, doc=_OPERATOR_DOC),
+        Param.choice("operator", "planar", ops.EDGE_OPERATORS, doc=_OPERATOR_DOC),
         Param.str("channel", "edges.depth", doc=_CHANNEL_DOC),
     ],
     produces=_makes("channel", beauty=False),
@@ -152,7 +154,7 @@ def depth_edges(ctx: Context, aovs: Image, *, threshold: float, operator: str, c
     ],
     produces=_makes("channel", beauty=False),
     category="lines",
-    version=2,
+    version=3,
 )
 def normal_edges(ctx: Context, aovs: Image, *, threshold: float, skip_far_side: bool, operator: str,
                  channel: str) -> Image:
@@ -160,7 +162,7 @@ def normal_edges(ctx: Context, aovs: Image, *, threshold: float, skip_far_side: 
     n = _normal_planes(aovs)  # the angle between normals does not depend on their space
     e = ops.normal_edges(n, threshold=threshold, operator=operator)
     if skip_far_side:  # as normal_edges(depth=...), on the canonical depth without scanning it again
-        e[ops.far_side(get_depth(aovs), threshold=0.05, background="inf")] = 0.0
+        e[ops.far_side(get_depth(aovs), threshold=0.05, background="inf", perspective=_perspective(aovs))] = 0.0
     return with_matte(aovs, channel, e)
 
 
@@ -221,7 +223,7 @@ def silhouette_edges(ctx: Context, aovs: Image, *, threshold: float, lower: floa
 # ---------------------------------------------------------------------------
 # Outline
 # ---------------------------------------------------------------------------
-def detect_lines(ctx: Context, img: Image, *, operator: str = "neighbour", depth_threshold: float = 0.05,
+def detect_lines(ctx: Context, img: Image, *, operator: str = "planar", depth_threshold: float = 0.05,
                  normal_threshold: float = 40.0, use_depth: bool = True, use_normal: bool = True,
                  use_id: bool = True, use_vn: bool = False, vn_threshold: float = 0.15, vn_lower: float = 0.0,
                  use_color: bool = False, color_threshold: float = 0.1,
@@ -308,7 +310,7 @@ def detection_params() -> list[Param]:
     return [
         Param.float("depth_threshold", 0.05, min=1e-6, max=1e6, unit="relative", doc="Relative depth jump (0.05 = 5 %)."),
         Param.float("normal_threshold", 40.0, min=0.01, max=179.99, unit="deg", doc="Crease angle."),
-        Param.choice("operator", "neighbour", ops.EDGE_OPERATORS, doc=_OPERATOR_DOC),
+        Param.choice("operator", "planar", ops.EDGE_OPERATORS, doc=_OPERATOR_DOC),
         Param.bool("use_depth", True, doc="Draw depth discontinuities (outer lines)."),
         Param.bool("use_normal", True, doc="Draw creases from normals (inner lines)."),
         Param.bool("use_id", True, doc="Draw object-id boundaries (outer against the background, else inner)."),
@@ -368,43 +370,55 @@ def _finish_rgba(img: Image, rgba: np.ndarray | None, channel: str, cov: np.ndar
             _check_color_or_null),
         Param.choice("aa", "fast", ops.AA_MODES, doc=_AA_DOC),
         *reduction_params(),
+        Param.choice("silhouette_source", "auto", list(ops.OUTLINE_SILHOUETTES),
+                     doc="Where the silhouettes against the background come from: auto (the beauty's alpha when it "
+                     "has real coverage, some pixel below 0.999: the line follows the anti-aliased visible edge and "
+                     "depth/normal/id lines are kept inside it; an opaque alpha changes nothing), alpha (whenever "
+                     "the beauty has an alpha), depth (the AOVs, ignoring the alpha)."),
         Param.bool("draw", True, doc="Draw the lines over the beauty; false: only store their coverage in channel."),
         Param.color("background", [1.0, 1.0, 1.0, 1.0], doc="Paper colour when the input has no beauty."),
         Param.str("channel", "lines", doc="Also store the line coverage in this channel (empty: don't)."),
     ],
     produces=_makes("channel"),
     category="lines",
-    version=3,
+    version=4,
 )
 def outline(ctx: Context, image: Image, *, depth_threshold: float, normal_threshold: float, operator: str,
             use_depth: bool, use_normal: bool, use_id: bool, use_vn: bool, vn_threshold: float, vn_lower: float,
             yfov: float, use_color: bool, color_threshold: float, lines: str, min_pixels: int, width: float,
             inner_scale: float, color: list[float], inner_color: Any, aa: str, reduction_min: float,
-            reduction_start: float, reduction_end: float, draw: bool, background: list[float],
-            channel: str) -> Image:
+            reduction_start: float, reduction_end: float, silhouette_source: str, draw: bool,
+            background: list[float], channel: str) -> Image:
     """Depth + normal + id (+ V·N, colour) lines drawn over the beauty (§3.1, Fig. 10e).
 
     Outer lines (silhouettes) and inner lines (creases, id boundaries
     between objects) can be drawn with their own width and colour; widths can
     shrink with distance. Uses whichever AOVs the image has (at least one);
-    without a beauty the lines are drawn on ``background``. A thin wrapper
-    over :func:`npr_comp.ops.edges.outline`.
+    without a beauty the lines are drawn on ``background``. Where the
+    beauty's alpha has real coverage the silhouettes follow its visible edge
+    (``silhouette_source``). A thin wrapper over
+    :func:`npr_comp.ops.edges.outline`.
     """
     p = locals()
     _check_lower(ctx, vn_lower, vn_threshold, "vn_threshold")
     icolor = _color(inner_color, f"{ctx.node or 'Outline'}.inner_color", color)
     a = _aovs(ctx, image, use_vn, yfov)
     knobs = {k: p[k] for k in _DETECT_KEYS if k not in ("yfov", "use_vn")}
-    knobs.update({k: p[k] for k in _STYLE_KEYS}, use_vn=a.pop("use_vn"), color=color, inner_color=icolor, **a)
+    knobs.update({k: p[k] for k in _STYLE_KEYS}, use_vn=a.pop("use_vn"), color=color, inner_color=icolor,
+                 silhouette_source=silhouette_source, **a)
+    beauty = _beauty_planes(image)
+    alpha = beauty[3] if beauty is not None and len(beauty) == 4 else None
+    if silhouette_source == "alpha" and alpha is None:
+        ctx.warn_once("alpha", "silhouette_source is alpha, but the beauty has no alpha: silhouettes from the AOVs")
     try:
         if draw and channel:
-            rgba, total = ops.outline(_beauty_planes(image), background=background, return_coverage=True, **knobs)
+            rgba, total = ops.outline(beauty, background=background, return_coverage=True, **knobs)
         elif draw:
-            rgba, total = ops.outline(_beauty_planes(image), background=background, **knobs), None
+            rgba, total = ops.outline(beauty, background=background, **knobs), None
         else:
             rgba = None
             rgb = get_rgba(image)[..., :3] if use_color and image.has_role("beauty") else None
-            total = ops.outline_coverage(rgb=rgb, **knobs)
+            total = ops.outline_coverage(rgb=rgb, alpha=alpha, **knobs)
     except ChannelError as e:
         raise _no_lines(image, e) from None
     _warn_reduction(ctx, image, width, p)  # after detection: an image without AOVs fails with one line
@@ -499,7 +513,7 @@ def _foreground_boundaries(ids: np.ndarray, fg: np.ndarray, depth: np.ndarray | 
         Param.json("foreground_ids", [], doc="Ids of the foreground objects; []: the header's npr:foregroundIds "
                    "(every object id > 0 when absent); null: every object id > 0."),
         Param.float("depth_threshold", 0.05, min=1e-6, max=1e6, unit="relative", doc="Relative depth jump of a silhouette."),
-        Param.choice("operator", "neighbour", ops.EDGE_OPERATORS, doc=_OPERATOR_DOC),
+        Param.choice("operator", "planar", ops.EDGE_OPERATORS, doc=_OPERATOR_DOC),
         Param.color("white_color", [1.0, 1.0, 1.0, 1.0], doc="Colour of the thick line (RGBA)."),
         Param.color("black_color", [0.0, 0.0, 0.0, 1.0], doc="Colour of the outlines (RGBA)."),
         Param.choice("aa", "fast", ops.AA_MODES, doc=_AA_DOC),

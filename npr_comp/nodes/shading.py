@@ -27,6 +27,12 @@ from ._common import RGBA, get_ids, get_normals, light_direction, lights_of, wit
 
 #: Camera-space direction (towards the light) used when neither a knob nor the header gives one.
 DEFAULT_LIGHT = (-0.45, 0.6, 0.66)
+#: Elevation of the default world-space key light when neither the header nor a camera relates the
+#: world to the view: 60 degrees above the world's ground plane (so floors and tops read lit, upright
+#: faces in half tone), from a fixed azimuth.
+DEFAULT_WORLD_ELEVATION = 60.0
+# A normal within this angle of a world axis counts as facing along it (floor detection).
+_UP_TOLERANCE = math.radians(10.0)
 
 MATERIALS = ("auto", "albedo", "beauty", "color", "none")
 
@@ -145,6 +151,14 @@ def light_in(ctx: Context, img: Image, direction: Sequence[float], space: str, l
     if have != target:
         m = world_to_camera_3x3(img)
         node = ctx.node or "node"
+        if m is None and default and target == "world":
+            axis, why = world_up(img)
+            v = default_world_light(axis)
+            ctx.warn_once("light", f"no light_direction knob, no npr:lights in the header and no camera to place "
+                          f"the default light; using a world-space key light {DEFAULT_WORLD_ELEVATION:g} deg "
+                          f"above the ground of a {axis}-up world ({why}): {[round(float(x), 3) for x in v]} "
+                          f"(set {node}.light_direction with light_space=world to choose)")
+            return v.astype(np.float32)
         if m is None:
             if target == "world":
                 raise ChannelError(
@@ -166,6 +180,45 @@ def light_in(ctx: Context, img: Image, direction: Sequence[float], space: str, l
         ctx.warn_once("light", f"no light_direction knob and no npr:lights in the header; using "
                       f"{list(DEFAULT_LIGHT)} (camera space)")
     return v.astype(np.float32)
+
+
+def world_up(img: Image) -> tuple[str, str]:
+    """The world's up axis, ``"Z"`` or ``"Y"``, from the world-space normals, and why.
+
+    The axis (+Z or +Y) that more surface normals face within 10 degrees of
+    (floors, table tops) wins when one of them holds at least 5 % of the
+    normals; otherwise Blender files (``<layer>.Normal.*`` channels) are Z-up,
+    and others Y-up (Maya, Houdini, Nuke, USD's default).
+    """
+    nx, ny, nz = raw_normal_planes(img)
+    step = max(1, max(nx.shape) // 256)
+    n = np.stack([nx[::step, ::step], ny[::step, ::step], nz[::step, ::step]], -1).astype(np.float64)
+    length = np.linalg.norm(n, axis=-1)
+    valid = np.isfinite(length) & (length > 1e-3)
+    count = int(np.count_nonzero(valid))
+    if count:
+        u = n[valid] / length[valid][:, None]
+        cos = math.cos(_UP_TOLERANCE)
+        share = {"Z": np.count_nonzero(u[:, 2] > cos) / count, "Y": np.count_nonzero(u[:, 1] > cos) / count}
+        best = max(share, key=share.get)
+        if share[best] >= 0.05:
+            return best, f"{100 * share[best]:.0f} % of the normals face +{best}"
+    blender = all(c.split(".")[-2:-1] == ["Normal"] for c in img.role("normal"))
+    return ("Z", "Blender normals") if blender else ("Y", "no floor in the normals; Y-up by convention")
+
+
+def default_world_light(axis: str) -> np.ndarray:
+    """Unit direction towards the default world key light for a ``"Z"``- or ``"Y"``-up world.
+
+    Examples
+    --------
+    >>> default_world_light("Z").round(3).tolist()
+    [0.354, -0.354, 0.866]
+    """
+    e = math.radians(DEFAULT_WORLD_ELEVATION)
+    h = math.cos(e) / math.sqrt(2.0)
+    v = (h, -h, math.sin(e)) if axis == "Z" else (h, math.sin(e), h)
+    return np.asarray(v, np.float64)
 
 
 def resolve_light(ctx: Context, img: Image, direction: Sequence[float], space: str, light: str) -> np.ndarray:
@@ -263,8 +316,27 @@ def normal_planes(img: Image) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return raw_normal_planes(img)
 
 
+def coverage(img: Image) -> np.ndarray | None:
+    """The beauty's alpha when it carries coverage (some pixel below 0.999), else None (no alpha, or an opaque film).
+
+    Where it is real, the visible edge of the objects is the alpha's, not the depth pass's (OpenEXR's
+    Beachball has depth 20 px beyond its alpha): looks shade only where alpha > 0 and keep its soft edge.
+    """
+    if not img.has_role("beauty") or len(img.role("beauty")) < 4:
+        return None
+    a = img[img.role("beauty")[3]]
+    return img.memo("real_alpha", lambda: a if bool((a < 0.999).any()) else None)
+
+
 def surface_mask(img: Image, planes: tuple[np.ndarray, ...] | None = None) -> np.ndarray:
-    """Pixels holding a surface: finite depth (the Read's background policy) if there is depth, else non-zero normals, else alpha > 0."""
+    """Pixels holding a surface: finite depth (the Read's background policy) if there is depth, else non-zero
+    normals, else alpha > 0; and alpha > 0 where the beauty has a real alpha (:func:`coverage`)."""
+    a = coverage(img)
+    surf = _surface_only(img, planes)
+    return surf & (a > 0) if a is not None else surf
+
+
+def _surface_only(img: Image, planes: tuple[np.ndarray, ...] | None) -> np.ndarray:
     if img.has_role("depth"):
         z = img.role_plane("depth")
         policy = img.meta.depth_background
@@ -341,6 +413,7 @@ def finish(img: Image, rgb: np.ndarray, surface: np.ndarray, *, background: Sequ
         names = img.role("beauty")
         beauty = [img[names[min(c, len(names) - 1)]] for c in range(3)]
         alpha = img[names[3]] if len(names) >= 4 else None
+    real = coverage(img) if beauty is not None else None
     bg = None if background is None else [np.float32(x) for x in background]
     one = np.float32(1.0)
 
@@ -356,7 +429,12 @@ def finish(img: Image, rgb: np.ndarray, surface: np.ndarray, *, background: Sequ
             if not rgb_done:
                 for c in range(3):
                     np.copyto(buffer[c, r0:r1], beauty[c][r0:r1], where=ns)
-            if alpha is not None:
+            if real is not None:  # the look keeps the visible (alpha) edge: premultiplied by the coverage
+                a = real[r0:r1]
+                np.copyto(buffer[3, r0:r1], a)
+                for c in range(3):
+                    np.copyto(buffer[c, r0:r1], buffer[c, r0:r1] * a, where=s & (a < one))
+            elif alpha is not None:
                 np.maximum(alpha[r0:r1], s, out=buffer[3, r0:r1])
             else:
                 buffer[3, r0:r1] = one
@@ -388,7 +466,7 @@ def ramp_params() -> list[Param]:
                      "'texels' texels and linearly filtered (the seed's soft, too-wide edges); aa: exact, edges "
                      "anti-aliased over aa_width pixels following the local gradient of L·N."),
         Param.int("texels", 0, min=0, max=65536, doc="Texture size for nearest/linear (0: exact; linear: one texel per stop)."),
-        Param.float("aa_width", 1.0, min=0.0, max=64.0, unit="px", pixel_sized=True, doc="Band-edge width for filter=aa."),
+        Param.float("aa_width", 1.0, min=0.0, max=64.0, unit="px", doc="Band-edge width for filter=aa, in frame pixels (an anti-aliasing filter: not scaled with the frame)."),
     ]
 
 
@@ -648,7 +726,7 @@ def _spec_needs(p: Mapping[str, Any]) -> list[str]:
         *material_params(),
         Param.bool("multiply_material", True, doc="Multiply a ramp_file map by the material."),
         Param.choice("filter", "aa", list(RAMP_FILTERS), doc="nearest / aa (generated map), linear (bilinear ramp_file)."),
-        Param.float("aa_width", 1.0, min=0.0, max=64.0, unit="px", pixel_sized=True, doc="Edge width for filter=aa."),
+        Param.float("aa_width", 1.0, min=0.0, max=64.0, unit="px", doc="Edge width for filter=aa, in frame pixels (an anti-aliasing filter: not scaled with the frame)."),
         Param.choice("view", "per_pixel", list(VIEW_MODES),
                      doc="per_pixel: exact view vectors; constant: one per object (bounding-box centre, eq 10), "
                      "back-facing pixels become holes; constant_corrected: plus the perspective correction angle (eq 11)."),

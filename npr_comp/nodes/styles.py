@@ -37,7 +37,7 @@ from .shading import (
 def _filter_params(default: str = "aa") -> list[Param]:
     return [
         Param.choice("filter", default, list(RAMP_FILTERS), doc="Ramp filtering: nearest, linear or aa (anti-aliased band edges)."),
-        Param.float("aa_width", 1.0, min=0.0, max=64.0, unit="px", pixel_sized=True, doc="Band-edge width for filter=aa."),
+        Param.float("aa_width", 1.0, min=0.0, max=64.0, unit="px", doc="Band-edge width for filter=aa, in frame pixels (an anti-aliasing filter: not scaled with the frame)."),
     ]
 
 

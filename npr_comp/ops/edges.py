@@ -24,6 +24,16 @@ Conventions
 Operators (:data:`EDGE_OPERATORS`), the accuracy/speed trade of the detectors:
 
 ============== ==============================================================
+``planar``     (the depth default) ``neighbour``'s steps, less those that a
+               locally planar surface explains: a step between ``p`` and
+               ``q`` is dropped when the plane through the two pixels before
+               it (inverse depth is affine on a plane seen in perspective)
+               predicts ``q`` within the threshold, and the plane through the
+               two after it predicts ``p``. A floor seen at a grazing angle
+               (towards the horizon) never fires; steps keep ``neighbour``'s
+               exact one-pixel placement, at a cost of a few per cent (only
+               the candidate pairs are examined). Normals and colour: as
+               ``neighbour``.
 ``neighbour``  differences to the 4-neighbours: exact one-pixel placement,
                cheapest; a plane seen at a grazing angle (a floor towards the
                horizon) fires once its per-pixel depth change passes the
@@ -77,12 +87,16 @@ __all__ = [
     "draw_lines",
     "double_contour",
     "OUTLINE_LINES",
+    "OUTLINE_SILHOUETTES",
     "outline",
     "outline_coverage",
 ]
 
 #: Operators of :func:`depth_edges`, :func:`normal_edges` and :func:`color_edges`.
-EDGE_OPERATORS = ("neighbour", "sobel", "scharr", "laplacian")
+EDGE_OPERATORS = ("planar", "neighbour", "sobel", "scharr", "laplacian")
+#: The operators that compare 4-neighbours (one pass over pixel pairs; ``planar`` differs from
+#: ``neighbour`` on depth only).
+_PAIR_OPERATORS = ("planar", "neighbour")
 #: Anti-aliasing modes of :func:`line_coverage`.
 AA_MODES = ("none", "fast", "exact", "smooth")
 
@@ -226,7 +240,7 @@ def _thin(resp: np.ndarray, horizontal: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------------------
 # detectors
 # ---------------------------------------------------------------------------
-def depth_edges(depth: np.ndarray, *, threshold: float = 0.05, operator: str = "neighbour",
+def depth_edges(depth: np.ndarray, *, threshold: float = 0.05, operator: str = "planar",
                 background: str | float = "auto", far: float | None = None,
                 perspective: bool = True) -> np.ndarray:
     """Depth (C0) discontinuities with a scale-invariant criterion (seed §3.1, Fig. 10b).
@@ -234,6 +248,20 @@ def depth_edges(depth: np.ndarray, *, threshold: float = 0.05, operator: str = "
     ``neighbour``: a pixel ``p`` is an edge when a 4-neighbour ``q`` is
     farther by more than the relative ``threshold``,
     ``log z_q - log z_p > log(1 + threshold)`` (``z_q > z_p (1 + threshold)``).
+    ``planar`` (default): the ``neighbour`` steps that no locally planar
+    surface explains. With ``p-1, p, q, q+1`` in a row (or column) and
+    ``w = 1 / z`` (affine in screen space on a plane seen in perspective;
+    ``w = z`` for orthographic views), the plane through ``p-1, p`` predicts
+    ``w_q ≈ 2 w_p - w_{p-1}`` (clamped at 0, the horizon) and the plane
+    through ``q, q+1`` predicts ``w_p ≈ 2 w_q - w_{q+1}``; a prediction
+    *explains* the pair when it is within the factor ``1 + threshold`` of the
+    actual value. The step is dropped when every side that lies on a surface
+    and inside the frame explains it (a pair with no such side keeps its
+    step). A plane seen at a grazing angle, whose per-pixel depth change
+    passes the threshold towards the horizon, gives no edge; between two flat
+    surfaces ``planar`` equals ``neighbour``. Where a plane meets the
+    background it keeps its edge unless its extrapolation reaches the
+    horizon first.
     ``sobel`` / ``scharr``: the gradient magnitude of ``log z`` exceeds
     ``log(1 + threshold)``, ``p`` is nearer than the mean of its 3x3
     neighbourhood (the near side), and its magnitude is a maximum among the
@@ -258,7 +286,7 @@ def depth_edges(depth: np.ndarray, *, threshold: float = 0.05, operator: str = "
     far : float, optional
         Far distance (world units) of the ``"far"`` policy.
     perspective : bool
-        Perspective camera (the ``laplacian`` operator uses inverse depth);
+        Perspective camera (``planar`` and ``laplacian`` use inverse depth);
         False for orthographic views (depth itself is affine on planes).
 
     Returns
@@ -273,6 +301,9 @@ def depth_edges(depth: np.ndarray, *, threshold: float = 0.05, operator: str = "
     [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
     >>> depth_edges(z * 1000, operator="laplacian")[0].tolist()
     [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+    >>> floor = np.repeat(8.0 / np.arange(1.0, 7.0), 3).reshape(6, 3)  # 1/z affine: a plane
+    >>> int(depth_edges(floor, operator="neighbour").sum()), int(depth_edges(floor).sum())
+    (15, 0)
     """
     depth = _check_2d("depth", depth)
     if not (threshold > 0 and math.isfinite(threshold)):
@@ -280,17 +311,14 @@ def depth_edges(depth: np.ndarray, *, threshold: float = 0.05, operator: str = "
     _check_operator(operator)
     z = _canonical(depth, background, far)
     lim = np.float32(math.log1p(threshold))
-    if operator == "neighbour":  # all background: every difference is NaN, no edge
-        with np.errstate(divide="ignore", invalid="ignore"):
-            lz = cv2.log(z) if z.size > _TINY else np.log(z)  # +inf on background
-        e8 = np.zeros(z.shape, np.uint8)
-        for axis in (1, 0):
-            a, b = _pairs(lz, axis)
-            if a.size == 0:
-                continue
-            d = _sub(b, a)  # > 0: the second pixel is farther; NaN between two background pixels
-            _mark_u8(axis, _cmp(d, float(lim), cv2.CMP_GT), _cmp(d, -float(lim), cv2.CMP_LT), e8)
-        return _u8_to_mask(e8)
+    if operator in _PAIR_OPERATORS:  # all background: every difference is NaN, no edge
+        if z.dtype != np.float32:
+            z = z.astype(np.float32)
+        rng = _finite_range(z)
+        if rng is None:
+            return np.zeros(z.shape, np.float32)
+        near, _ = _depth_steps8(z, threshold, rng[1], planar=operator == "planar", perspective=perspective)
+        return _u8_to_mask(near)
     if operator != "laplacian":  # sobel / scharr on log depth, background a large finite value beyond the farthest surface
         rng = _finite_range(z)
         if rng is None:
@@ -444,15 +472,18 @@ def _unit_normals(normals) -> tuple[list[np.ndarray], np.ndarray | None]:
     return u, (None if v8 is None else v8 > 0)
 
 
-def far_side(depth: np.ndarray, *, threshold: float = 0.05, background: str | float = "auto") -> np.ndarray:
+def far_side(depth: np.ndarray, *, threshold: float = 0.05, background: str | float = "auto",
+             operator: str = "planar", perspective: bool = True) -> np.ndarray:
     """Pixels on the *far* side of a depth step: a 4-neighbour is nearer by more than ``threshold`` (relative).
 
     The mirror image of :func:`depth_edges`'s ``neighbour`` rule: ``p`` is
     marked when a 4-neighbour ``q`` has ``log z_p - log z_q > log(1 +
-    threshold)``. Background pixels next to a surface are on the far side.
-    Used to keep crease detectors (seed §3.1, Fig. 10d) off the far side of
-    silhouettes, where the normal jumps from one object to the one behind
-    it; the seed itself does not need this step.
+    threshold)``; with the ``planar`` operator (default) only across the
+    steps that ``depth_edges(operator="planar")`` keeps (none on a plane seen
+    at a grazing angle). Background pixels next to a surface are on the far
+    side. Used to keep crease detectors (seed §3.1, Fig. 10d) off the far
+    side of silhouettes, where the normal jumps from one object to the one
+    behind it; the seed itself does not need this step.
 
     Parameters
     ----------
@@ -463,6 +494,10 @@ def far_side(depth: np.ndarray, *, threshold: float = 0.05, background: str | fl
         ``depth_threshold`` of the depth edges it accompanies.
     background : str or float
         Background policy, as in :func:`~npr_comp.ops.depth.canonical_depth`.
+    operator : str
+        ``planar`` or ``neighbour`` (the depth-step rules of :func:`depth_edges`).
+    perspective : bool
+        Perspective camera (the ``planar`` plane test uses inverse depth).
 
     Returns
     -------
@@ -480,17 +515,14 @@ def far_side(depth: np.ndarray, *, threshold: float = 0.05, background: str | fl
     z = _canonical(_check_2d("depth", depth), background)
     if not threshold > 0:  # also refuses NaN
         raise ParamError(f"threshold must be > 0, got {threshold}")
-    lim = float(math.log1p(threshold))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lz = cv2.log(z) if z.size > _TINY else np.log(z)
-    e8 = np.zeros(z.shape, np.uint8)
-    for axis in (1, 0):
-        a, b = _pairs(lz, axis)
-        if a.size == 0:
-            continue
-        d = _sub(b, a)
-        _mark_u8(axis, _cmp(d, -lim, cv2.CMP_LT), _cmp(d, lim, cv2.CMP_GT), e8)
-    return e8 > 0
+    if operator not in _PAIR_OPERATORS:
+        raise ParamError(f"operator must be one of {', '.join(_PAIR_OPERATORS)}, got {operator!r}")
+    if z.dtype != np.float32:
+        z = z.astype(np.float32)
+    rng = _finite_range(z)
+    if rng is None:
+        return np.zeros(z.shape, bool)
+    return _depth_steps8(z, threshold, rng[1], planar=operator == "planar", perspective=perspective)[1] > 0
 
 
 _F32_MAX = float(np.finfo(np.float32).max)
@@ -550,48 +582,129 @@ def _zeroed(shape: tuple[int, int], n: int, slot: str) -> list[np.ndarray]:
     return out
 
 
-def _depth_steps8(z: np.ndarray, threshold: float, zmax: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Near and far side of the depth steps of a canonical plane (more than ``_TINY`` pixels) in one pass.
+def _depth_steps8(z: np.ndarray, threshold: float, zmax: float | None = None, *, planar: bool = True,
+                  perspective: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Near and far side of the depth steps of a canonical float32 plane in one pass.
 
-    ``(near, far)``, 0/255 uint8: exactly :func:`depth_edges` (``neighbour``)
-    and :func:`far_side` of ``z`` under the ``"inf"`` policy, sharing the log
-    and the differences (OpenCV compares float32 with the threshold rounded
-    to float32, as both of them do). ``zmax``: the farthest finite depth,
-    when known; then the background (+inf) is taken as the largest float32,
-    whose log is much faster in OpenCV than that of +inf and, being far
-    beyond every surface, compares the same way (a step from every surface,
-    none between two background pixels).
+    ``(near, far)``, 0/255 uint8: exactly :func:`depth_edges` and
+    :func:`far_side` of ``z`` under the ``"inf"`` policy with the ``planar``
+    (``planar``) or ``neighbour`` operator, sharing the log, the differences
+    and the plane test (OpenCV compares float32 with the threshold rounded
+    to float32). ``zmax``: the farthest finite depth, when known; then the
+    background (+inf) is taken as the largest float32, whose log is much
+    faster in OpenCV than that of +inf and, being far beyond every surface,
+    compares the same way (a step from every surface, none between two
+    background pixels). Planes of more than ``_TINY`` pixels get this
+    thread's scratch masks (:func:`_zeroed`): valid until the next call.
     """
     lim = float(np.float32(math.log1p(threshold)))
+    big = z.size > _TINY
     with np.errstate(divide="ignore", invalid="ignore"):
-        zbuf, dbuf = _buffers(z.shape, np.float32, 2, "f")
-        lz = _view(zbuf, z.shape)
-        if zmax is not None and zmax > 0 and math.log(zmax) + lim + 1.0 < math.log(_F32_MAX):
-            cv2.min(z, _F32_MAX, dst=lz)
-            cv2.log(lz, dst=lz)
+        if big:
+            zbuf, dbuf = _buffers(z.shape, np.float32, 2, "f")
+            lz = _view(zbuf, z.shape)
+            if zmax is not None and zmax > 0 and math.log(zmax) + lim + 1.0 < math.log(_F32_MAX):
+                cv2.min(z, _F32_MAX, dst=lz)
+                cv2.log(lz, dst=lz)
+            else:
+                cv2.log(z, dst=lz)
         else:
-            cv2.log(z, dst=lz)
-    near, far = _zeroed(z.shape, 2, "s")  # scratch: the caller is done with them before the next frame
-    gbuf, lbuf = _buffers(z.shape, np.uint8, 2, "b")
+            lz = np.log(z)
+    if big:
+        near, far = _zeroed(z.shape, 2, "s")  # scratch: the caller is done with them before the next frame
+        gbuf, lbuf = _buffers(z.shape, np.uint8, 2, "b")
+    else:
+        near, far = np.zeros(z.shape, np.uint8), np.zeros(z.shape, np.uint8)
     for axis in (1, 0):
         a, b = _pairs(lz, axis)
         if a.size == 0:
             continue
-        d = cv2.subtract(b, a, dst=_view(dbuf, a.shape))
-        gt = cv2.compare(d, lim, cv2.CMP_GT, dst=_view(gbuf, a.shape))
-        lt = cv2.compare(d, -lim, cv2.CMP_LT, dst=_view(lbuf, a.shape))
+        if big:
+            d = cv2.subtract(b, a, dst=_view(dbuf, a.shape))
+            gt = cv2.compare(d, lim, cv2.CMP_GT, dst=_view(gbuf, a.shape))
+            lt = cv2.compare(d, -lim, cv2.CMP_LT, dst=_view(lbuf, a.shape))
+        else:
+            d = _sub(b, a)
+            gt, lt = _cmp(d, lim, cv2.CMP_GT), _cmp(d, -lim, cv2.CMP_LT)
+        if planar:
+            _drop_planar_steps(z, axis, gt, lt, 1.0 + threshold, perspective)
         _mark_u8(axis, gt, lt, near)
         _mark_u8(axis, lt, gt, far)
     return near, far
+
+
+def _drop_planar_steps(z: np.ndarray, axis: int, gt: np.ndarray, lt: np.ndarray, k: float,
+                       perspective: bool) -> None:
+    """Clear, in place, the step pairs of ``gt`` / ``lt`` (0/255 pair masks along ``axis``) that a plane explains.
+
+    The ``planar`` test of :func:`depth_edges`, decided in float64 at the
+    candidate pairs only (a few per cent of the pixels), so it costs little
+    beside the dense ``neighbour`` pass.
+    """
+    cand = _or(gt, lt)
+    if cand.size > _TINY:
+        pts = cv2.findNonZero(cand)
+        if pts is None:
+            return
+        pts = pts.reshape(-1, 2)
+        xs, ys = pts[:, 0], pts[:, 1]
+    else:
+        ys, xs = np.nonzero(cand)
+        if ys.size == 0:
+            return
+    drop = _plane_explained(z, axis, ys, xs, k, perspective)
+    if drop.any():
+        ys, xs = ys[drop], xs[drop]
+        gt[ys, xs] = 0
+        lt[ys, xs] = 0
+
+
+def _plane_explained(z: np.ndarray, axis: int, ys: np.ndarray, xs: np.ndarray, k: float,
+                     perspective: bool) -> np.ndarray:
+    """Whether a locally planar surface explains the pairs ``p = (ys, xs)``, ``q = p + 1`` along ``axis``.
+
+    With ``w = 1 / z`` (``z`` when orthographic): the plane through
+    ``p-1, p`` predicts ``w_q`` as ``2 w_p - w_{p-1}`` (perspective: at
+    least 0, the horizon), the one through ``q, q+1`` predicts ``w_p`` as
+    ``2 w_q - w_{q+1}``; a prediction explains the pair within the factor
+    ``k``. A side takes part when its two pixels are surfaces
+    (``0 < z < inf``) inside the frame and the next pixel out, where there is
+    one, lies on their plane too (``p-2, p-1, p`` or ``q, q+1, q+2``
+    collinear within ``k``): two pixels on different surfaces (ground beside
+    a nearer object) say nothing about a plane. The pair is explained when a
+    side takes part and every side that does explains it. ``(N,)`` bool.
+    """
+    h, w = z.shape
+    n, pos, step = (w, xs, 1) if axis == 1 else (h, ys, w)
+    zf = z.reshape(-1)  # a copy only for a non-contiguous plane
+    pos = pos.astype(np.int64)
+    base = ys.astype(np.int64) * w + xs - pos * step  # flat index of the row / column start
+    offs = np.arange(-2, 4, dtype=np.int64)[:, None]  # p-2, p-1, p, q, q+1, q+2
+    idx = base + np.clip(pos + offs, 0, n - 1) * step
+    with np.errstate(all="ignore"):
+        v = zf[idx].astype(np.float64)  # (6, N)
+        surf = (v[1:5] > 0) & (v[1:5] < np.inf)
+        if perspective:
+            np.divide(1.0, v, out=v)  # background (+inf) -> 0
+        # the plane of each side at the pixel beyond it: q from p-1, p; p from q, q+1; p from p-2, p-1; q from q+2, q+1
+        pred = 2.0 * v[[2, 3, 1, 4]] - v[[1, 4, 0, 5]]
+        actual = v[[3, 2, 2, 3]]
+        if perspective:  # at or beyond the horizon: the background's 0
+            np.maximum(pred, 0.0, out=pred)
+        fits = (pred <= k * actual) & (actual <= k * pred)
+        left = (pos >= 1) & surf[0] & surf[1] & ((pos < 2) | fits[2])
+        right = (pos + 2 < n) & surf[2] & surf[3] & ((pos + 3 >= n) | fits[3])
+        return (left | right) & (fits[0] | ~left) & (fits[1] | ~right)
 
 
 def normal_edges(normals: np.ndarray, *, threshold: float = 40.0, operator: str = "neighbour",
                  depth: np.ndarray | None = None, depth_threshold: float = 0.05) -> np.ndarray:
     """Normal (C1) discontinuities: creases sharper than ``threshold`` degrees (seed §3.1, Fig. 10d).
 
-    ``neighbour``: a pixel is an edge when the angle between its normal and
-    its right or lower neighbour's exceeds ``threshold`` (the left/upper
-    pixel of the pair is marked). Filter operators: the per-component
+    ``neighbour`` (and ``planar``, which differs on depth only): a pixel is
+    an edge when the angle between its normal and its right or lower
+    neighbour's exceeds ``threshold`` (the left/upper pixel of the pair is
+    marked). Filter operators: the per-component
     response (a step from ``n1`` to ``n2`` reads ``|n2 - n1| = 2 sin(θ/2)``)
     is compared with ``2 sin(threshold / 2)`` and thinned by non-maximum
     suppression; within one pixel of invalid normals the neighbour rule is
@@ -669,7 +782,7 @@ def _normal_edges(normals, threshold: float, operator: str) -> np.ndarray:
         raise ParamError(f"threshold must be in (0, 180) degrees, got {threshold}")
     _check_operator(operator)
     e8, u, v8 = _normal_edges8(normals, threshold)
-    if operator == "neighbour" or min(e8.shape) < 3:
+    if operator in _PAIR_OPERATORS or min(e8.shape) < 3:
         return _u8_to_mask(e8)
     edge = e8 > 0
     valid = np.ones(edge.shape, bool) if v8 is None else v8 > 0
@@ -810,7 +923,7 @@ def color_edges(rgb: np.ndarray, *, threshold: float = 0.1, operator: str = "nei
 
     The seed explains why they are worse: two overlapping objects of the same
     colour give no edge, and texture detail gives edges that mean nothing.
-    ``neighbour``: the largest per-channel difference to the right/lower
+    ``neighbour`` (and ``planar``): the largest per-channel difference to the right/lower
     neighbour exceeds ``threshold``; the darker pixel of the pair (by
     luminance; ties: the left/upper one) is marked. Filter operators: the
     largest per-channel gradient/Laplacian magnitude, thinned.
@@ -848,7 +961,7 @@ def color_edges(rgb: np.ndarray, *, threshold: float = 0.1, operator: str = "nei
     planes = [np.where(ok, p, 0).astype(np.float32) for p in planes]
     lum = planes[0] if len(planes) < 3 else 0.2126 * planes[0] + 0.7152 * planes[1] + 0.0722 * planes[2]
     thr = np.float32(threshold)
-    if operator == "neighbour" or min(lum.shape) < 3:
+    if operator in _PAIR_OPERATORS or min(lum.shape) < 3:
         edge = np.zeros(lum.shape, bool)
         for axis in (1, 0):
             diff = np.maximum.reduce([np.abs(np.subtract(*_pairs(p, axis)[::-1])) for p in planes])
@@ -1607,6 +1720,91 @@ def double_contour(edges: np.ndarray, *, white_width: float = 4.0, black_width: 
 # ---------------------------------------------------------------------------
 #: Which lines :func:`outline` draws.
 OUTLINE_LINES = ("all", "outer", "inner")
+#: Where :func:`outline`'s silhouettes against the background come from: ``auto`` (the alpha when it has
+#: real coverage, some pixels below 0.999; else the depth/id AOVs), ``alpha``, ``depth``.
+OUTLINE_SILHOUETTES = ("auto", "alpha", "depth")
+_PARTIAL_ALPHA = 0.999  # an alpha with a pixel below this has real coverage (not an opaque film)
+
+
+def _coverage8(alpha: np.ndarray | None, source: str) -> np.ndarray | None:
+    """0/255 uint8 mask of ``alpha > 0.5`` when the silhouettes follow the alpha (``source``), else None.
+
+    ``auto``: only for an alpha with real coverage (a finite pixel below
+    :data:`_PARTIAL_ALPHA`); an opaque film's alpha (all 1) changes nothing.
+    NaN alpha is not covered.
+    """
+    if alpha is None or source == "depth":
+        return None
+    a = np.asarray(alpha)
+    if a.dtype != np.float32:
+        a = a.astype(np.float32)
+    if source == "auto":
+        partial = _cmp(a, _PARTIAL_ALPHA, cv2.CMP_LT)
+        if not (cv2.hasNonZero(partial) if partial.size > _TINY else partial.any()):
+            return None
+    return _cmp(a, 0.5, cv2.CMP_GT)
+
+
+def _alpha_silhouettes(outer: np.ndarray, inner: np.ndarray, vn: np.ndarray | None, cov8: np.ndarray,
+                       depth: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Silhouettes on the alpha's visible edge: the 0/255 masks and V·N band of :func:`_detect_lines8`, redone.
+
+    Outer lines become the coverage's own boundary (the covered pixels of
+    ``cov8``, ``alpha > 0.5``, with an uncovered 4-neighbour: the inner side
+    of the alpha's 0.5 iso-contour, the anti-aliased visible edge), plus the
+    depth steps and id boundaries between surfaces inside it; the depth
+    AOV's own silhouettes against its background (which can reach beyond
+    the visible edge: motion blur, depth of field, a depth pass rendered
+    with a different filter) are dropped. Every other line (creases, inner
+    id and colour edges, V·N) is kept only on the coverage dilated by one
+    pixel, so lines reaching the boundary still join it.
+    """
+    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+    if cov8.size > _TINY:
+        inside = cv2.erode(cov8, cross, borderType=cv2.BORDER_CONSTANT, borderValue=255)
+        edge = cv2.bitwise_and(cov8, cv2.bitwise_not(inside, dst=inside), dst=inside)
+        near = cv2.dilate(cov8, np.ones((3, 3), np.uint8), borderType=cv2.BORDER_CONSTANT, borderValue=0)
+        if depth is not None:  # the depth's own silhouettes: outer pixels beside its background (checked sparsely)
+            _clear_background_adjacent(outer, depth)
+        cv2.bitwise_and(outer, near, dst=outer)
+        cv2.bitwise_or(outer, edge, dst=outer)
+        cv2.bitwise_and(inner, near, dst=inner)
+        cv2.bitwise_and(inner, cv2.bitwise_not(outer, dst=near if vn is None else None), dst=inner)
+        if vn is not None:
+            vn = cv2.copyTo(vn, near, np.zeros_like(vn))
+        return outer, inner, vn
+    # tiny planes (OpenCV reads them as scalars): padded, in numpy
+    pad = np.pad(cov8, 2)
+    inside = cv2.erode(np.pad(cov8, 2, constant_values=255), cross)[2:-2, 2:-2]
+    edge = cov8 & ~inside
+    near = cv2.dilate(pad, np.ones((3, 3), np.uint8))[2:-2, 2:-2]
+    if depth is not None:
+        outer = outer & ~(_background_adjacent(depth).view(np.uint8) * np.uint8(255))
+    outer = (outer & near) | edge
+    inner = inner & near & ~outer
+    if vn is not None:
+        vn = vn * (near > 0)
+    return outer, inner, vn
+
+
+def _clear_background_adjacent(mask8: np.ndarray, z: np.ndarray) -> None:
+    """Clear, in place, the pixels of a sparse 0/255 mask that are surfaces of ``z`` beside its background.
+
+    :func:`background_adjacent` (+inf 4-neighbours inside the frame), decided at the mask's pixels only.
+    """
+    pts = cv2.findNonZero(mask8)
+    if pts is None:
+        return
+    h, w = z.shape
+    pts = pts.reshape(-1, 2)
+    xs, ys = pts[:, 0], pts[:, 1]
+    bg = np.zeros(xs.shape, bool)
+    for dy, dx in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+        yy, xx = ys + dy, xs + dx
+        ok = (yy >= 0) & (yy < h) & (xx >= 0) & (xx < w)
+        bg |= ok & ~np.isfinite(z[np.clip(yy, 0, h - 1), np.clip(xx, 0, w - 1)])
+    bg &= np.isfinite(z[ys, xs])
+    mask8[ys[bg], xs[bg]] = 0
 
 
 def _finite_range(z: np.ndarray) -> tuple[float, float] | None:
@@ -1758,14 +1956,17 @@ def _detect_lines8(shape: tuple[int, int], *, depth: np.ndarray | None, normals,
                    rgb: np.ndarray | None, vn_normals, view, perspective: bool, operator: str,
                    depth_threshold: float, normal_threshold: float, use_depth: bool, use_normal: bool,
                    use_id: bool, use_vn: bool, vn_threshold: float, vn_lower: float, use_color: bool,
-                   color_threshold: float,
-                   zrange: _Lazy | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+                   color_threshold: float, zrange: _Lazy | None = None,
+                   coverage8: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """Outer and inner edge masks (0/255 uint8) and the V·N band coverage (None when off) of :func:`outline`.
+
+    ``coverage8``: the alpha coverage (:func:`_coverage8`) the silhouettes
+    follow (:func:`_alpha_silhouettes`), or None.
 
     ``depth``: canonical (background +inf, no NaN); ``normals``: three planes
     in any space (creases); ``ids``: the raw id plane (NaN is 0);
-    ``vn_normals``: camera-space planes for V·N. With the ``neighbour``
-    operator the depth steps are found once for the depth edges and the far
+    ``vn_normals``: camera-space planes for V·N. With the ``planar`` or
+    ``neighbour`` operator the depth steps are found once for the depth edges and the far
     side that creases are kept off, and id edges are decided only where the
     id changes (sparse), with their background test at those pixels.
 
@@ -1775,7 +1976,8 @@ def _detect_lines8(shape: tuple[int, int], *, depth: np.ndarray | None, normals,
         None of the enabled detectors has its input.
     """
     h, w = shape
-    fast = operator == "neighbour" and h * w > _TINY
+    fast = operator in _PAIR_OPERATORS and h * w > _TINY
+    planar = operator == "planar"
     outer = np.zeros((h, w), np.uint8)
     inner = np.zeros((h, w), np.uint8)
     vn = None
@@ -1789,7 +1991,7 @@ def _detect_lines8(shape: tuple[int, int], *, depth: np.ndarray | None, normals,
         zmax = rng[1] if rng is not None else None
     if use_depth and depth is not None:
         if fast:
-            outer, far = _depth_steps8(depth, depth_threshold, zmax)
+            outer, far = _depth_steps8(depth, depth_threshold, zmax, planar=planar, perspective=perspective)
         else:
             outer[depth_edges(depth, threshold=depth_threshold, operator=operator, background="inf",
                               perspective=perspective) > 0] = 255
@@ -1799,13 +2001,14 @@ def _detect_lines8(shape: tuple[int, int], *, depth: np.ndarray | None, normals,
             e8 = _normal_edges8(normals, normal_threshold)[0]
             if depth is not None:
                 if far is None:
-                    far = _depth_steps8(depth, depth_threshold, zmax)[1]
+                    far = _depth_steps8(depth, depth_threshold, zmax, planar=planar, perspective=perspective)[1]
                 cv2.bitwise_and(e8, cv2.bitwise_not(far), dst=e8)
             inner = e8
         else:
             e = normal_edges(normals, threshold=normal_threshold, operator=operator)
             if depth is not None:
-                e[far_side(depth, threshold=depth_threshold, background="inf")] = 0.0
+                e[far_side(depth, threshold=depth_threshold, background="inf",
+                           operator="planar" if planar else "neighbour", perspective=perspective)] = 0.0
             inner[e > 0] = 255
         used = True
     if use_id and ids is not None:
@@ -1834,6 +2037,8 @@ def _detect_lines8(shape: tuple[int, int], *, depth: np.ndarray | None, normals,
     if use_color and rgb is not None:
         inner[color_edges(rgb, threshold=color_threshold, operator=operator) > 0] = 255
         used = True
+    if coverage8 is not None:
+        return _alpha_silhouettes(outer, inner, vn, coverage8, depth)
     if not used:
         from ..errors import ChannelError
 
@@ -1876,7 +2081,8 @@ def _outline_layers(shape, rgb, *, depth, normals, ids, vn_normals, view, perspe
 
 def _outline_args(depth, normals, ids, depth_background, far, vn_normals, view, kw: dict) -> dict:
     """Checked and normalised inputs of :func:`outline` / :func:`outline_coverage`."""
-    for name, choices in (("lines", OUTLINE_LINES), ("aa", AA_MODES), ("operator", EDGE_OPERATORS)):
+    for name, choices in (("lines", OUTLINE_LINES), ("aa", AA_MODES), ("operator", EDGE_OPERATORS),
+                          ("silhouette_source", OUTLINE_SILHOUETTES)):
         if kw[name] not in choices:
             raise ParamError(f"{name} must be one of {', '.join(choices)}, got {kw[name]!r}")
     if not (kw["width"] >= 0 and math.isfinite(kw["width"])):
@@ -1916,25 +2122,35 @@ def _outline_args(depth, normals, ids, depth_background, far, vn_normals, view, 
             "view": view if view is not None else (0.0, 0.0, 1.0)}
 
 
-def _outline_call(rgb, a: dict, kw: dict, perspective: bool):
+def _outline_call(rgb, a: dict, kw: dict, perspective: bool, alpha: np.ndarray | None = None):
+    kw = dict(kw)
+    source = kw.pop("silhouette_source")
+    if alpha is not None:
+        alpha = _check_2d("alpha", alpha)
+        if a["shape"] is not None and alpha.shape != a["shape"]:
+            raise ParamError(f"alpha is {alpha.shape}, the other inputs {a['shape']}")
+    cov8 = _coverage8(alpha, source)
+    if a["shape"] is None and cov8 is not None:
+        a["shape"] = cov8.shape
     if a["shape"] is None:
         from ..errors import ChannelError
 
         raise ChannelError("line detection needs depth, normals or ids (with its use_* knob on), "
                            "or an image with use_color")
     return _outline_layers(a["shape"], rgb, depth=a["z"], normals=a["planes"], ids=a["ids"],
-                           vn_normals=a["vplanes"], view=a["view"], perspective=perspective, **kw)
+                           vn_normals=a["vplanes"], view=a["view"], perspective=perspective, coverage8=cov8, **kw)
 
 
 def outline(rgba, *, depth: np.ndarray | None = None, normals=None, ids: np.ndarray | None = None,
             depth_background: str | float = "auto", far: float | None = None, perspective: bool = True,
-            view=None, vn_normals=None, operator: str = "neighbour", depth_threshold: float = 0.05,
+            view=None, vn_normals=None, operator: str = "planar", depth_threshold: float = 0.05,
             normal_threshold: float = 40.0, use_depth: bool = True, use_normal: bool = True, use_id: bool = True,
             use_vn: bool = False, vn_threshold: float = 0.15, vn_lower: float = 0.0, use_color: bool = False,
             color_threshold: float = 0.1, lines: str = "all", min_pixels: int = 0, width: float = 2.0,
             inner_scale: float = 1.0, color=(0.0, 0.0, 0.0, 1.0), inner_color=None, aa: str = "fast",
             reduction_min: float = 1.0, reduction_start: float = 0.0, reduction_end: float = 0.0,
-            background=(1.0, 1.0, 1.0, 1.0), return_coverage: bool = False):
+            background=(1.0, 1.0, 1.0, 1.0), silhouette_source: str = "auto", alpha: np.ndarray | None = None,
+            return_coverage: bool = False):
     """Depth + normal + id (+ V·N, colour) lines drawn over an image (seed §3.1, Fig. 10e): the Outline node.
 
     *Outer* lines (silhouettes): depth steps (:func:`depth_edges`), id
@@ -1942,7 +2158,13 @@ def outline(rgba, *, depth: np.ndarray | None = None, normals=None, ids: np.ndar
     :func:`background_adjacent`) and the V·N band (:func:`silhouette_edges`,
     eq 21–22). *Inner* lines: creases (:func:`normal_edges`, kept off the far
     side of depth steps), id boundaries between objects, colour edges
-    (:func:`color_edges`). Specks under ``min_pixels`` are dropped
+    (:func:`color_edges`). Where the image's alpha has real coverage
+    (``silhouette_source``), the silhouettes against the background follow
+    its visible edge instead: the covered pixels (``alpha > 0.5``) beside
+    uncovered ones, the inner side of the 0.5 iso-contour; the other lines
+    are kept only on the coverage (dilated by a pixel), so a depth pass
+    that reaches beyond the visible edge draws nothing in the empty
+    background. Specks under ``min_pixels`` are dropped
     (:func:`despeckle`), the lines get their width (shrinking with depth
     from ``reduction_start`` to ``reduction_end``, :func:`reduced_widths`),
     are anti-aliased (:func:`line_coverage`) and composited over the image,
@@ -2005,6 +2227,14 @@ def outline(rgba, *, depth: np.ndarray | None = None, normals=None, ids: np.ndar
         changes from frame to frame when objects move).
     background : sequence of 4 float
         RGBA under the lines when ``rgba`` is None.
+    silhouette_source : str
+        One of :data:`OUTLINE_SILHOUETTES`: ``auto`` follows the alpha when
+        it has real coverage (a pixel below 0.999; an opaque film's alpha of
+        1 everywhere changes nothing), ``alpha`` whenever there is one,
+        ``depth`` never (the AOVs' silhouettes).
+    alpha : ndarray, optional
+        ``(H, W)`` coverage for ``silhouette_source``; default the fourth
+        plane of ``rgba`` (none for a grey or RGB image).
     return_coverage : bool
         Also return the lines' total coverage.
 
@@ -2029,12 +2259,20 @@ def outline(rgba, *, depth: np.ndarray | None = None, normals=None, ids: np.ndar
     >>> out = outline(np.ones((6, 8, 3), np.float32), depth=z, width=1, aa="none")
     >>> out.shape, out[..., 0].astype(int)[2].tolist()
     ((6, 8, 4), [1, 1, 0, 1, 1, 0, 1, 1])
+
+    A depth pass wider than the visible edge: the line follows the alpha.
+
+    >>> a = np.zeros((6, 8), np.float32); a[2:4, 3:5] = 1.0
+    >>> rgba = np.dstack([np.ones((6, 8, 3), np.float32), a])
+    >>> outline(rgba, depth=z, width=1, aa="none")[..., 0].astype(int)[2].tolist()
+    [1, 1, 1, 0, 0, 1, 1, 1]
     """
     kw = dict(operator=operator, depth_threshold=depth_threshold, normal_threshold=normal_threshold,
               use_depth=use_depth, use_normal=use_normal, use_id=use_id, use_vn=use_vn, vn_threshold=vn_threshold,
               vn_lower=vn_lower, use_color=use_color, color_threshold=color_threshold, lines=lines,
               min_pixels=min_pixels, width=width, inner_scale=inner_scale, color=color, inner_color=inner_color,
-              aa=aa, reduction_min=reduction_min, reduction_start=reduction_start, reduction_end=reduction_end)
+              aa=aa, reduction_min=reduction_min, reduction_start=reduction_start, reduction_end=reduction_end,
+              silhouette_source=silhouette_source)
     a = _outline_args(depth, normals, ids, depth_background, far, vn_normals, view, kw)
     bgc = _color4(background, "background")
     img = _image_planes(rgba)
@@ -2042,8 +2280,10 @@ def outline(rgba, *, depth: np.ndarray | None = None, normals=None, ids: np.ndar
         if a["shape"] is not None and img[0].shape != a["shape"]:
             raise ParamError(f"rgba is {img[0].shape}, the AOVs {a['shape']}")
         a["shape"] = img[0].shape
+        if alpha is None and len(img) == 4:
+            alpha = img[3]
     rgb = _rgb_of(img) if use_color and img is not None else None
-    cov_o, cov_i, same, _ = _outline_call(rgb, a, kw, perspective)
+    cov_o, cov_i, same, _ = _outline_call(rgb, a, kw, perspective, alpha)
     # the output buffer only now, after the detectors' temporaries are freed (fewer fresh pages)
     planes = _rgba_planar(img, a["shape"], bgc)
     if not same:
@@ -2058,17 +2298,19 @@ def outline(rgba, *, depth: np.ndarray | None = None, normals=None, ids: np.ndar
 def outline_coverage(*, depth: np.ndarray | None = None, normals=None, ids: np.ndarray | None = None,
                      rgb: np.ndarray | None = None, depth_background: str | float = "auto",
                      far: float | None = None, perspective: bool = True, view=None, vn_normals=None,
-                     operator: str = "neighbour", depth_threshold: float = 0.05, normal_threshold: float = 40.0,
+                     operator: str = "planar", depth_threshold: float = 0.05, normal_threshold: float = 40.0,
                      use_depth: bool = True, use_normal: bool = True, use_id: bool = True, use_vn: bool = False,
                      vn_threshold: float = 0.15, vn_lower: float = 0.0, use_color: bool = False,
                      color_threshold: float = 0.1, lines: str = "all", min_pixels: int = 0, width: float = 2.0,
                      inner_scale: float = 1.0, color=(0.0, 0.0, 0.0, 1.0), inner_color=None, aa: str = "fast",
                      reduction_min: float = 1.0, reduction_start: float = 0.0,
-                     reduction_end: float = 0.0) -> np.ndarray:
+                     reduction_end: float = 0.0, silhouette_source: str = "auto",
+                     alpha: np.ndarray | None = None) -> np.ndarray:
     """The coverage of :func:`outline`'s lines, without drawing them (the Outline node with ``draw`` off).
 
     Parameters are those of :func:`outline`; ``rgb`` (``(H, W)`` or
-    ``(H, W, C)`` linear colour) is only read for ``use_color``. As there,
+    ``(H, W, C)`` linear colour) is only read for ``use_color``; ``alpha``
+    (``(H, W)``, for ``silhouette_source``) has no default here. As there,
     outer and inner lines of different styles (``inner_scale`` other than 1,
     or ``inner_color`` other than ``color``) are measured separately and
     combined as ``1 - (1 - outer)(1 - inner)``; lines of one style are
@@ -2090,7 +2332,8 @@ def outline_coverage(*, depth: np.ndarray | None = None, normals=None, ids: np.n
               use_depth=use_depth, use_normal=use_normal, use_id=use_id, use_vn=use_vn, vn_threshold=vn_threshold,
               vn_lower=vn_lower, use_color=use_color, color_threshold=color_threshold, lines=lines,
               min_pixels=min_pixels, width=width, inner_scale=inner_scale, color=color, inner_color=inner_color,
-              aa=aa, reduction_min=reduction_min, reduction_start=reduction_start, reduction_end=reduction_end)
+              aa=aa, reduction_min=reduction_min, reduction_start=reduction_start, reduction_end=reduction_end,
+              silhouette_source=silhouette_source)
     a = _outline_args(depth, normals, ids, depth_background, far, vn_normals, view, kw)
     c = None
     if use_color and rgb is not None:
@@ -2099,5 +2342,5 @@ def outline_coverage(*, depth: np.ndarray | None = None, normals=None, ids: np.n
             a["shape"] = c.shape[:2]
         elif c.shape[:2] != a["shape"]:
             raise ParamError(f"rgb is {c.shape[:2]}, the AOVs {a['shape']}")
-    cov_o, cov_i, same, _ = _outline_call(c, a, kw, perspective)
+    cov_o, cov_i, same, _ = _outline_call(c, a, kw, perspective, alpha)
     return cov_o.dense() if same else _combine_sparse(cov_o, cov_i)

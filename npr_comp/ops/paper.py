@@ -233,7 +233,7 @@ def xuan_paper(
     return (p, f) if return_fibres else p
 
 
-def paper_fit(paper: np.ndarray, shape: Sequence[int], *, mode: str = "tile") -> np.ndarray:
+def paper_fit(paper: np.ndarray, shape: Sequence[int], *, mode: str = "tile", scale: float = 1.0) -> np.ndarray:
     """Bring a paper texture to the frame size: repeat it (``tile``) or resize it (``stretch``).
 
     Not from the seed: it fits the background texture of seed §4.2
@@ -250,6 +250,10 @@ def paper_fit(paper: np.ndarray, shape: Sequence[int], *, mode: str = "tile") ->
         ``"tile"``: repeat from the top-left corner (seamless for
         :func:`xuan_paper`, which is periodic); ``"stretch"``: resize
         (bilinear, area-averaged when shrinking).
+    scale : float
+        ``tile`` only: resample the texture by this factor before repeating
+        it (a paper made at a reference resolution keeps its grain size
+        relative to the frame; bilinear, area-averaged when shrinking).
 
     Returns
     -------
@@ -268,6 +272,13 @@ def paper_fit(paper: np.ndarray, shape: Sequence[int], *, mode: str = "tile") ->
     h, w = _check_shape(shape)
     if mode not in PAPER_FITS:
         raise ParamError(f"mode must be one of {', '.join(PAPER_FITS)}, got {mode!r}")
+    if not (math.isfinite(scale) and scale > 0):
+        raise ParamError(f"scale must be a positive finite number, got {scale!r}")
+    if mode == "tile" and scale != 1.0:
+        th, tw = max(1, round(a.shape[0] * scale)), max(1, round(a.shape[1] * scale))
+        if (th, tw) != a.shape[:2]:
+            interp = cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR
+            a = cv2.resize(a, (tw, th), interpolation=interp).reshape((th, tw) + a.shape[2:])
     if a.shape[:2] == (h, w):
         return a
     if mode == "tile":

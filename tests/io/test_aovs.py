@@ -73,8 +73,12 @@ def test_reads_only_requested_roles_and_channels(tmp_path, monkeypatch):
     seen = []
     real = aovs_mod.read_exr
     monkeypatch.setattr(aovs_mod, "read_exr", lambda *a, **k: seen.append(list(k["channels"])) or real(*a, **k))
-    img = read_aovs(p, roles=["depth", "normal", "position"], channels=["extra"])
+    img = read_aovs(p, roles=["depth", "normal", "position"], channels=["extra"], depth_coverage=False)
     assert seen == [["Z", "N.X", "N.Y", "N.Z", "extra"]]
+    assert img.names == ("Z", "N.X", "N.Y", "N.Z", "extra")
+    seen.clear()  # with depth_coverage (the default) the beauty's alpha is read beside depth, and not returned
+    img = read_aovs(p, roles=["depth", "normal", "position"], channels=["extra"])
+    assert seen == [["Z", "N.X", "N.Y", "N.Z", "extra", "A"]]
     assert img.names == ("Z", "N.X", "N.Y", "N.Z", "extra")
     assert dict(img.meta.roles) == {"depth": ("Z",), "normal": ("N.X", "N.Y", "N.Z")}
     img = read_aovs(p, channels=["N.X"])
@@ -86,7 +90,8 @@ def test_reads_only_requested_roles_and_channels(tmp_path, monkeypatch):
 def test_require_and_bad_roles(tmp_path):
     p = tmp_path / "a.exr"
     _basic(p)
-    with pytest.raises(ChannelError, match=r"no 'shadow' AOV; channels present: A, B, G, N.X"):
+    with pytest.raises(ChannelError, match=r"no 'shadow' AOV: render the shadow pass \(Blender: .*Arnold: the "
+                                           r"shadow_matte AOV; Nuke: .*; channels present: A, B, G, N.X"):
         read_aovs(p, require=["depth", "shadow"])
     with pytest.raises(ParamError, match="unknown AOV role 'zdepth'"):
         read_aovs(p, roles=["zdepth"])

@@ -75,13 +75,143 @@ def test_background_conventions_agree(op, bg):
     assert np.isfinite(e).all()
 
 
-def test_grazing_plane_laplacian_never_fires():
-    """A floor towards the horizon: inverse depth is affine, so the Laplacian operator is silent."""
+def test_grazing_plane_laplacian_and_planar_never_fire():
+    """A floor towards the horizon: inverse depth is affine, so the Laplacian and planar operators are silent."""
     h, w = 120, 80
     rows = np.arange(h, dtype=np.float64)[:, None] + 0.5
     z = np.broadcast_to(200.0 / (rows - 0.0 + 1.0), (h, w)).astype(np.float32)  # 1/z affine in y
     assert depth_edges(z, operator="neighbour").any()  # per-pixel jumps pass 5 % near the horizon
     assert not depth_edges(z, operator="laplacian").any()
+    assert not depth_edges(z, operator="planar").any()
+    assert not depth_edges(z).any()  # the default
+    assert not far_side(z).any() and far_side(z, operator="neighbour").any()
+
+
+def _floor_to_the_horizon(h=160, w=120, horizon=40.5, box=True, sky=np.inf):
+    """An infinite floor below row ``horizon`` (1/z affine in y, sky above), with a box standing on it."""
+    rows = np.arange(h, dtype=np.float64)[:, None] + 0.5
+    with np.errstate(divide="ignore"):
+        z = np.where(rows > horizon, 300.0 / (rows - horizon), sky) * np.ones((1, w))
+    if box:  # a box at depth 5, its base on the floor row of depth 5 (the contact) and its sides against the floor
+        base = int(horizon + 300.0 / 5.0)
+        z[base - 30:base, 40:80] = 5.0
+    return z.astype(np.float32), (base if box else None)
+
+
+def test_planar_keeps_steps_on_a_floor_and_drops_the_floor():
+    z, base = _floor_to_the_horizon()
+    e = depth_edges(z) > 0
+    en = depth_edges(z, operator="neighbour") > 0
+    assert en[41:60].sum() > 1000  # the old criterion: a band of floor rows towards the horizon
+    box = np.zeros(z.shape, bool)
+    box[base - 30:base, 40:80] = True
+    around = np.zeros(z.shape, bool)
+    around[base - 32:base + 2, 38:82] = True
+    assert not (e & ~around).any()  # nothing on the floor (or on the sky's border) away from the box
+    # the box's occlusion boundary with the floor behind it: left, right and top sides, exactly on the box,
+    # down to where the floor beside it comes within 5 % of its depth (the contact)
+    assert e[base - 30:base - 2, 40].all() and e[base - 30:base - 2, 79].all() and e[base - 30, 40:80].all()
+    assert np.array_equal(e & box, en & box)
+    assert not (e & around & ~box).any()  # the floor beside the box is not marked
+    assert np.array_equal(e, en & e)  # planar marks a subset of neighbour's
+
+
+def test_planar_horizon_and_a_finite_floor():
+    """Where an infinite floor meets the sky its plane reaches the horizon: no line; a floor that ends does."""
+    z, _ = _floor_to_the_horizon(box=False)
+    assert not depth_edges(z).any()
+    zf = np.where(z > 60.0, np.inf, z).astype(np.float32)  # the floor ends at depth 60
+    e = depth_edges(zf) > 0
+    rim = np.isfinite(zf) & ~np.isfinite(np.roll(zf, 1, axis=0))
+    assert e.any() and np.array_equal(e, rim)  # exactly its far rim, as the old criterion
+    assert np.array_equal(e, depth_edges(zf, operator="laplacian") > 0)
+
+
+@pytest.mark.parametrize("scale", [1e-3, 1.0, 1e6])
+@pytest.mark.parametrize("bg", [0.0, 1e10, np.inf, np.nan])
+def test_planar_scale_invariant_and_background_conventions(scale, bg):
+    z, _ = _floor_to_the_horizon()
+    ref = depth_edges(z)
+    zz = np.where(np.isfinite(z), z * np.float32(scale), bg).astype(np.float32)
+    assert np.array_equal(depth_edges(zz), ref)
+
+
+def test_planar_equals_neighbour_between_flat_surfaces():
+    """Piecewise-constant depth (fronto-parallel boxes on a background): every step is kept, exactly."""
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        z = np.full((60, 80), np.inf, np.float32)
+        for _ in range(8):
+            y, x = rng.integers(0, 55), rng.integers(0, 75)
+            z[y:y + rng.integers(1, 20), x:x + rng.integers(1, 20)] = rng.uniform(1, 4)
+        assert np.array_equal(depth_edges(z), depth_edges(z, operator="neighbour"))
+        assert np.array_equal(far_side(z), far_side(z, operator="neighbour"))
+
+
+def test_planar_thin_objects_and_tiny_images():
+    z = np.full((5, 9), 4.0, np.float32)
+    z[:, 4] = 2.0  # a one-pixel pole in front of a wall
+    assert np.array_equal(np.nonzero(depth_edges(z).any(0))[0], [4])
+    assert np.array_equal(depth_edges(np.array([[2.0, 3.0]], np.float32)), [[1.0, 0.0]])
+    assert np.array_equal(depth_edges(np.array([[2.0], [np.inf]], np.float32)), [[1.0], [0.0]])
+    with pytest.raises(ParamError, match="operator must be one of"):
+        far_side(step(), operator="sobel")
+
+
+def test_planar_orthographic_uses_depth_itself():
+    z = np.tile(np.linspace(1, 30, 50, dtype=np.float32) ** 1, (4, 1))  # a plane: z affine, big per-pixel jumps
+    assert depth_edges(z, operator="neighbour").any() and not depth_edges(z, perspective=False).any()
+    z[:, 30:] += 10.0
+    assert np.array_equal(np.nonzero(depth_edges(z, perspective=False).any(0))[0], [29])
+
+
+def test_grazing_ground_of_the_sphere_scene():
+    """Issue 11: the sphere_scene ground gives no line away from the sphere; the sphere's lines are all there."""
+    import cv2
+
+    from npr_comp.testing import sphere_scene
+
+    planes, _ = sphere_scene(120, 160, ground=True)
+    z, ids = planes["Z"], planes["id"]
+    ground, sphere = ids == 100, ids == 1
+    rim = background_adjacent(z)  # the ground's own far rim (it ends at distance 60) and the sphere against the sky
+    near_sphere = cv2.dilate(sphere.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0  # within 2 px
+    occluding = np.zeros(z.shape, bool)  # sphere pixels with a ground 4-neighbour farther by more than 5 %
+    for axis in (0, 1):
+        for shift in (1, -1):
+            zz, ii = np.roll(z, shift, axis), np.roll(ids, shift, axis)
+            occluding |= sphere & (ii == 100) & (zz > z * 1.05)
+    occluding[[0, -1]] = occluding[:, [0, -1]] = False
+    old = depth_edges(z, operator="neighbour") > 0
+    e = depth_edges(z) > 0
+    assert (old & ground & ~rim & ~near_sphere).sum() > 800  # the old criterion: a 17-row band of ground
+    assert (e & ground & ~rim).sum() == 0  # not a pixel of ground away from its rim, nor beside the sphere
+    assert (e & sphere & rim).sum() == (sphere & rim).sum()  # the sphere's silhouette against the sky
+    assert (e & occluding).sum() == occluding.sum() > 100  # the sphere-on-ground occlusion boundary
+    assert np.array_equal(e & sphere, old & sphere)
+
+
+def test_blender_open_ground_has_no_depth_edges():
+    """The Blender fixture's ground plane runs towards the horizon (sky 1e10): no depth edges on open ground."""
+    from pathlib import Path
+
+    import cv2
+
+    from npr_comp.io.aovs import read_aovs
+    from npr_comp.ops.depth import canonical_depth
+
+    f = Path(__file__).resolve().parents[1] / "data" / "blender" / "shot.0001.exr"
+    img = read_aovs(str(f), roles=["depth", "id"])
+    z = canonical_depth(img.role_plane("depth"))
+    ids = np.rint(img.role_plane("id"))
+    ground = ids == 1
+    assert ground.sum() > 3000
+    others = cv2.dilate((np.isfinite(z) & ~ground).astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+    open_ground = ground & ~background_adjacent(z) & ~others
+    assert (depth_edges(z, operator="neighbour") > 0)[open_ground].sum() > 40  # the old criterion's band
+    assert (depth_edges(z) > 0)[open_ground].sum() == 0
+    assert (depth_edges(z) > 0)[np.isin(ids, [2, 3, 4])].sum() == (depth_edges(z, operator="neighbour") > 0)[
+        np.isin(ids, [2, 3, 4])].sum()  # the objects keep every line
 
 
 def test_orthographic_laplacian_on_depth():
@@ -514,11 +644,12 @@ def test_depth_steps_are_depth_edges_and_far_side():
     z[:5] = np.inf
     zmax = float(z[np.isfinite(z)].max())
     for t in (0.01, 0.05, 0.2):
-        near, far = _depth_steps8(z, t)
-        assert np.array_equal(near > 0, depth_edges(z, threshold=t, background="inf") > 0)
-        assert np.array_equal(far > 0, far_side(z, threshold=t, background="inf"))
-        near2, far2 = _depth_steps8(z, t, zmax)  # background as the largest float32
-        assert np.array_equal(near2, near) and np.array_equal(far2, far)
+        for op in ("planar", "neighbour"):
+            near, far = (a.copy() for a in _depth_steps8(z, t, planar=op == "planar"))  # scratch masks
+            assert np.array_equal(near > 0, depth_edges(z, threshold=t, background="inf", operator=op) > 0)
+            assert np.array_equal(far > 0, far_side(z, threshold=t, background="inf", operator=op))
+            near2, far2 = _depth_steps8(z, t, zmax, planar=op == "planar")  # background as the largest float32
+            assert np.array_equal(near2, near) and np.array_equal(far2, far)
 
 
 def test_id_edge_split_matches_id_edges_and_background():
@@ -685,3 +816,70 @@ def test_outline_op_bad_input():
         outline(rgb, depth=z, ids=ids[:, :-1])
     with pytest.raises(ParamError, match="rgba is"):
         outline(rgb[:, :-1], depth=z)
+
+
+# --- Outline: silhouettes on the alpha's visible edge --------------------------------------------
+def _disk_alpha_and_wider_depth(h=80, w=90, r_alpha=20.3, r_depth=26.0):
+    """An anti-aliased alpha disk inside a wider depth disk (a depth pass reaching past the visible edge),
+    with a nearer square inside the visible part (a depth step between surfaces)."""
+    cy, cx = h / 2 + 0.3, w / 2 - 0.2
+    yy, xx = np.mgrid[:h, :w].astype(np.float64) + 0.5
+    d = np.hypot(yy - cy, xx - cx)
+    alpha = np.clip(r_alpha - d + 0.5, 0.0, 1.0).astype(np.float32)  # ~area coverage of the disk
+    z = np.where(d < r_depth, 5.0, np.inf).astype(np.float32)
+    z[34:46, 40:50] = 3.0
+    return alpha, z, d
+
+
+def test_outline_silhouette_follows_the_alpha_edge():
+    from npr_comp.ops.edges import outline, outline_coverage
+
+    alpha, z, d = _disk_alpha_and_wider_depth()
+    rgba = np.dstack([np.ones(alpha.shape + (3,), np.float32), alpha])
+    out, cov = outline(rgba, depth=z, width=1, aa="none", return_coverage=True)
+    line = cov > 0.5
+    outer = line & ~((d < 16))  # away from the inner square
+    assert outer.sum() > 100
+    assert np.abs(d[outer] - 20.3).max() <= 1.0  # on the inner side of the alpha's 0.5 contour
+    assert not line[np.abs(d - 26.0) <= 2.0].any()  # nothing on the depth disk's edge
+    inner_square = np.zeros_like(line)
+    inner_square[34:46, 40:50] = True
+    assert line[inner_square].sum() >= 40  # the depth step inside the visible part is kept
+    # the lines' coverage alone, and the same knob spelled out
+    assert np.array_equal(outline_coverage(depth=z, alpha=alpha, width=1, aa="none"), cov)
+    assert np.array_equal(outline(rgba, depth=z, width=1, aa="none", silhouette_source="alpha",
+                                  return_coverage=True)[1], cov)
+    # the old behaviour: the depth disk's edge, 6 px out in the empty background
+    old = outline(rgba, depth=z, width=1, aa="none", silhouette_source="depth", return_coverage=True)[1] > 0.5
+    assert np.abs(d[old & (d > 16)] - 26.0).max() <= 1.0
+
+
+def test_outline_opaque_alpha_changes_nothing():
+    from npr_comp.ops.edges import outline
+
+    _, z, _ = _disk_alpha_and_wider_depth()
+    for a in (np.ones(z.shape, np.float32), None):
+        rgba = np.ones(z.shape + (3,), np.float32) if a is None else np.dstack([np.ones(z.shape + (3,), np.float32), a])
+        for aa in ("none", "smooth"):
+            ref = outline(rgba, depth=z, aa=aa, silhouette_source="depth", return_coverage=True)
+            got = outline(rgba, depth=z, aa=aa, return_coverage=True)
+            assert np.array_equal(ref[0], got[0]) and np.array_equal(ref[1], got[1])
+
+
+def test_outline_alpha_only_nan_and_bad_input():
+    from npr_comp.errors import ChannelError
+    from npr_comp.ops.edges import outline, outline_coverage
+
+    alpha, z, d = _disk_alpha_and_wider_depth()
+    cov = outline_coverage(alpha=alpha, width=1, aa="none")  # no AOV at all: the alpha's own outline
+    assert cov.sum() > 100 and np.abs(d[cov > 0.5] - 20.3).max() <= 1.0
+    a = alpha.copy()
+    a[:3] = np.nan
+    assert np.isfinite(outline_coverage(depth=z, alpha=a, width=2)).all()
+    with pytest.raises(ChannelError):
+        outline_coverage(alpha=np.ones(z.shape, np.float32))  # opaque: nothing to draw from
+    with pytest.raises(ParamError, match="silhouette_source must be one of"):
+        outline_coverage(depth=z, alpha=alpha, silhouette_source="id")
+    with pytest.raises(ParamError, match="alpha is"):
+        outline_coverage(depth=z, alpha=alpha[:, :-1])
+    assert outline_coverage(depth=np.ones((1, 1), np.float32), alpha=np.full((1, 1), 0.7, np.float32)).shape == (1, 1)
