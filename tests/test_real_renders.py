@@ -114,3 +114,29 @@ def test_lines_sit_on_the_silhouettes(name, kind, inputs):
     assert found > 0.85, f"{name} on {kind}: only {found:.0%} of the silhouette has a line within 2 px"
     # and the lines are not a flood: they cover a small share of the frame
     assert 0.002 < cov.mean() < 0.15, cov.mean()
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_cel_bands_on_every_input_kind(kind, inputs):
+    """toon.json's CelShade gives its three bands: the shading over the material falls on three levels."""
+    pattern = _pattern(inputs, kind)
+    g = load_graph(ROOT / "graphs" / "toon.json")
+    g.nodes["read"].params["file"] = pattern
+    # hard band edges, so every surface pixel is on a band level; no cast shadows (Cycles' matte is fractional)
+    g.nodes["cel"].params.update(filter="nearest", shadows=False)
+    out = Evaluator(g).evaluate(["cel"], 1)["cel"]
+    img = read_aovs(pattern, 1)
+    mat = img.role_stack("albedo", 3) if img.has_role("albedo") else img.role_stack("beauty", 3)
+    lum = lambda a: a @ np.array([0.2126, 0.7152, 0.0722], np.float32)  # noqa: E731
+    shaded = lum(np.dstack([out[c] for c in "RGB"]))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # N·L bands times the material (eq 4); without normals, bands of the beauty's luminance
+        ratio = shaded / lum(mat) if img.has_role("normal") else shaded
+    z = img.role_plane("depth")
+    surf = np.isfinite(ratio) & (lum(mat) > 0.05) & np.isfinite(z) & (z > 0) & (z < 1e9)
+    if img.has_role("beauty") and len(img.role("beauty")) == 4:
+        surf &= img[img.role("beauty")[3]] > 0.999  # inside the visible edge
+    _, counts = np.unique(np.round(ratio[surf], 2), return_counts=True)
+    top = np.sort(counts)[::-1] / counts.sum()
+    assert top[:3].sum() > 0.9, (kind, top[:6])  # three levels hold the surfaces (the rest: edge blends)
+    assert top[1] > 0.02  # and more than one band is used

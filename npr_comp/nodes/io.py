@@ -171,9 +171,10 @@ def read(ctx: Context, *, file: str, view: str, aovs: Any, depth_background: str
 
 def _to_derive(need: Mapping[str, Any], camera_given: bool) -> list[str]:
     """What the Read derives when the file lacks it: the derivable roles some node requires, and the camera
-    (from the position pass) when normals or positions are used and no camera knob is set."""
+    (from the position pass) when geometry is used (normals, positions or depth: world-space normals and
+    lights, view vectors, world-unit sizes) and no camera knob is set."""
     out = sorted(set(need.get("required", ())) & set(DERIVABLE))
-    if not camera_given and (need.get("all") or {"normal", "position"} & set(need.get("roles", ()))):
+    if not camera_given and (need.get("all") or {"normal", "position", "depth"} & set(need.get("roles", ()))):
         out.append("camera")
     return out
 

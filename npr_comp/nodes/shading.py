@@ -447,7 +447,7 @@ def finish(img: Image, rgb: np.ndarray, surface: np.ndarray, *, background: Sequ
     return with_rgba(img, buffer.transpose(1, 2, 0))
 
 
-def load_ramp(ctx: Context, ramp: Any, ramp_file: str, default: Ramp) -> Ramp:
+def load_ramp(ctx: Context, ramp: Any, ramp_file: str, default: Ramp | None) -> Ramp | None:
     """The ramp from ``ramp_file`` (JSON or image), else the ``ramp`` knob (JSON / preset), else ``default``."""
     if ramp_file:
         return read_ramp(ctx.resolve_path(ramp_file))

@@ -86,6 +86,9 @@ def _rotate_light(image: Image, lv: np.ndarray, degrees: float) -> np.ndarray:
         Param.bool("pseudo_edges", True, doc="Thin dark intervals between each solid band and its gradient."),
         Param.float("edge_width", 0.02, min=1e-4, max=0.2, doc="Pseudo-edge width in L·N units."),
         Param.color("edge_color", [0.0, 0.0, 0.0], doc="Pseudo-edge colour."),
+        Param.float("edge_max_width", 3.0, min=0.0, max=256.0, unit="px", pixel_sized=True,
+                    doc="Widest a pseudo edge is drawn (0: no limit): on a flat face whose L·N falls in a pseudo edge "
+                        "(a floor, a wall) the edge stays a line instead of flooding the face."),
         Param.json("ramp", None, doc="Replace the generated soft-cel ramp (JSON stops or a preset name).").with_check(check_ramp),
         Param.path("ramp_file", "", doc="Replace it from a file (.json or an image)."),
         Param.choice("hatching", "none", list(ops.SPAWN_HATCHING),
@@ -104,7 +107,7 @@ def _rotate_light(image: Image, lv: np.ndarray, degrees: float) -> np.ndarray:
 )
 def spawn(ctx: Context, image: Image, *, light_direction: list[float], light_space: str, light: str,
           levels: list[float], gradient: float, pseudo_edges: bool, edge_width: float, edge_color: list[float],
-          ramp: Any, ramp_file: str, hatching: str, hatch_lines: int, hatch_width: float, hatch_limit: float,
+          edge_max_width: float, ramp: Any, ramp_file: str, hatching: str, hatch_lines: int, hatch_width: float, hatch_limit: float,
           hatch_angle: float, material: str, material_color: list[float], filter: str, aa_width: float,
           shadows: bool) -> Image:
     """McFarlane's Spawn style (Spindler et al.): soft cel shading with pseudo edges, optional ramp cross-hatching (§4.2.1, Fig. 46-47)."""
@@ -112,17 +115,18 @@ def spawn(ctx: Context, image: Image, *, light_direction: list[float], light_spa
         raise ParamError(f"{ctx.node}.levels: give at least one band level")
     planes, lv = shading_light(ctx, image, light_direction, light_space, light)  # N·L in the normals' space
     surf = surface_mask(image, planes)
-    soft = ops.soft_cel_ramp(levels, gradient=gradient, pseudo_edges=pseudo_edges, edge_width=edge_width,
-                             edge_color=edge_color[:3])
     u = sh.n_dot(planes, lv)
     if shadows:
         s = shadow_plane(image, light)  # NaN: occluded
         if s is not None:
             u *= s
     u2 = sh.n_dot(planes, _rotate_light(image, lv, hatch_angle)) if hatching == "cross" else None
-    rgb = ops.spawn(u, valid=surf, ramp=load_ramp(ctx, ramp, ramp_file, soft), hatching=hatching,
-                    hatch_lines=hatch_lines, hatch_width=hatch_width, hatch_limit=hatch_limit, u_cross=u2,
-                    material=material_rgb(ctx, image, material, material_color), filter=filter, aa_width=aa_width)
+    custom = ramp is not None or bool(ramp_file)  # the generated soft-cel ramp is the one edges can be limited on
+    rgb = ops.spawn(u, valid=surf, ramp=load_ramp(ctx, ramp, ramp_file, None) if custom else None, levels=levels,
+                    gradient=gradient, pseudo_edges=pseudo_edges, edge_width=edge_width, edge_color=edge_color[:3],
+                    hatching=hatching, hatch_lines=hatch_lines, hatch_width=hatch_width, hatch_limit=hatch_limit,
+                    u_cross=u2, material=material_rgb(ctx, image, material, material_color), filter=filter,
+                    aa_width=aa_width, edge_max_width=edge_max_width)
     return finish(image, rgb, surf)
 
 

@@ -183,6 +183,7 @@ def spawn(
     material: np.ndarray | None = None,
     filter: str = "aa",
     aa_width: float = 1.0,
+    edge_max_width: float = 0.0,
 ) -> np.ndarray:
     """McFarlane's Spawn look (Spindler et al.; seed §4.2.1, Fig. 46-47) from an intensity image.
 
@@ -221,6 +222,13 @@ def spawn(
         Ramp filtering (:data:`~npr_comp.ops.ramps.RAMP_FILTERS`).
     aa_width : float
         Band-edge width in pixels for ``filter="aa"``.
+    edge_max_width : float
+        With the generated ramp (``ramp`` None) and pseudo edges: the widest
+        a pseudo edge may be drawn, in pixels (0: no limit). A pseudo edge is
+        an interval of ``L·N``, so on a flat face whose ``L·N`` falls in it
+        (a floor, a wall) it would flood the whole face; limited, it stays a
+        line along the band boundary, ``edge_width / |∇u|`` pixels wide up
+        to this, and a face with a constant ``L·N`` gets none.
 
     Returns
     -------
@@ -229,6 +237,9 @@ def spawn(
 
     Examples
     --------
+    >>> flat = np.full((3, 4), 0.66, np.float32)  # a floor right on the third pseudo edge (0.65-0.67)
+    >>> float(spawn(flat, filter="nearest")[1, 1, 0]), round(float(spawn(flat, filter="nearest", edge_max_width=3)[1, 1, 0]), 3)
+    (0.0, 0.802)
     >>> u = np.tile(np.linspace(0, 1, 8, dtype=np.float32), (2, 1))
     >>> rgb = spawn(u, filter="nearest", pseudo_edges=False, hatching="lines", hatch_lines=2)
     >>> rgb.shape, bool(rgb[0, 0, 0] <= rgb[0, -1, 0]), float(rgb[0, -1, 0])
@@ -240,12 +251,15 @@ def spawn(
     if u.ndim != 2:
         raise ParamError(f"u must be (H, W), got shape {u.shape}")
     surf = np.ones(u.shape, bool) if valid is None else np.asarray(valid, bool)
+    limit = ramp is None and pseudo_edges and edge_max_width > 0
     if ramp is None:
         ramp = soft_cel_ramp(levels, gradient=gradient, pseudo_edges=pseudo_edges, edge_width=edge_width,
                              edge_color=edge_color)
     r = filtered_ramp(ramp, filter, 0)
     aa = aa_width if filter == "aa" else 0.0
     rgb = np.array(sample_ramp(r, u, aa_width=aa, valid=surf, channels=3))
+    if limit:
+        _limit_pseudo_edges(rgb, u, surf, ramp, levels, gradient, edge_color, filter, aa, edge_width, edge_max_width)
     if material is not None:
         rgb *= material
     if hatching == "none":
@@ -270,6 +284,30 @@ def spawn(
     h1[flat] = 1.0
     rgb *= h1[..., None]
     return rgb
+
+
+def _limit_pseudo_edges(rgb: np.ndarray, u: np.ndarray, surf: np.ndarray, ramp: Ramp, levels: Sequence[Any],
+                        gradient: float, edge_color: Any, filter: str, aa: float, edge_width: float,
+                        max_px: float) -> None:
+    """In place: pseudo-edge pixels farther than ``max_px / 2`` pixels from their band boundary take the
+    plain soft-cel colour (the ramp without edges), so an edge stays a line however flat the face."""
+    ec = _color4(edge_color, "edge_color")
+    centres = [0.5 * (ramp.positions[i] + ramp.positions[i + 1]) for i in range(len(ramp.positions) - 1)
+               if ramp.colors[i] == ec and ramp.interpolation[i] == "constant"]
+    if not centres:
+        return
+    d = np.full(u.shape, np.inf, np.float32)
+    for c in centres:
+        np.minimum(d, np.abs(u - np.float32(c)), out=d)
+    near = surf & (d < np.float32(edge_width))  # pixels an edge (or its anti-aliasing) may touch
+    if not near.any():
+        return
+    gy, gx = np.gradient(np.where(surf, u, np.float32(0.0)))
+    reach = np.hypot(gx, gy).astype(np.float32) * np.float32(0.5 * max_px)  # L·N span of max_px / 2 pixels
+    cut = near & (d >= reach)  # (a constant L·N, reach 0, keeps no edge at all)
+    if cut.any():
+        plain = filtered_ramp(soft_cel_ramp(levels, gradient=gradient, pseudo_edges=False), filter, 0)
+        rgb[cut] = np.asarray(sample_ramp(plain, u, aa_width=aa, valid=surf, channels=3))[cut]
 
 
 def hellboy(intensity: np.ndarray, threshold: float = 0.25) -> np.ndarray:
