@@ -90,11 +90,13 @@ class Param:
         Unit of the value (``"px"``, ``"deg"``, ``"world"``, ...), for docs.
     doc : str
         One-line description.
-    pixel_sized : bool
+    pixel_sized : bool or callable
         The value is a length in pixels of a frame of the graph's reference
         height (``reference_height``, default 1080): the evaluator scales it
         by frame height / reference height before the node runs, as Nuke's
         proxy scaling does, unless the node lists it in ``absolute_pixels``.
+        A callable of the resolved params says when (e.g. not when another
+        knob puts the value in world units).
     """
 
     name: str
@@ -105,14 +107,14 @@ class Param:
     choices: tuple[str, ...] | None = None
     unit: str = ""
     doc: str = ""
-    pixel_sized: bool = False
+    pixel_sized: bool | Callable[[Mapping[str, Any]], bool] = False
     nullable: bool = False
     validator: Callable[[Any, str], Any] | None = None
 
     # -- constructors --------------------------------------------------------
     @classmethod
     def float(cls, name: str, default: float, *, min: float | None = None, max: float | None = None,
-              unit: str = "", doc: str = "", pixel_sized: bool = False) -> "Param":
+              unit: str = "", doc: str = "", pixel_sized: bool | Callable[[Mapping[str, Any]], bool] = False) -> "Param":
         return cls(name, "float", default, min=min, max=max, unit=unit, doc=doc, pixel_sized=pixel_sized)
 
     @classmethod
@@ -316,7 +318,7 @@ class Param:
         if self.unit:
             d["unit"] = self.unit
         if self.pixel_sized:
-            d["pixel_sized"] = True
+            d["pixel_sized"] = True if self.pixel_sized is True else "depends on params"
         d["doc"] = self.doc
         return d
 
@@ -491,6 +493,8 @@ class NodeType:
         keep = set(absolute)
         for p in self.params:
             if not p.pixel_sized or p.name in keep or out.get(p.name) is None:
+                continue
+            if callable(p.pixel_sized) and not p.pixel_sized(params):
                 continue
             v = out[p.name] * scale
             if p.type == "int":

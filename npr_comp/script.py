@@ -715,8 +715,9 @@ class Node:
             sized = self.type.pixel_params
             bad = [n for n in names if n not in sized]
             if bad:
-                raise ParamError(f"{label}: {', '.join(bad)} not pixel-sized knobs of {spec.op}; "
-                                 f"pixel-sized knobs: {', '.join(sized) or '(none)'}")
+                raise ParamError(f"{label}: {', '.join(repr(b) for b in bad)} "
+                                 f"{'is not a pixel-sized knob' if len(bad) == 1 else 'are not pixel-sized knobs'} "
+                                 f"of {spec.op}; pixel-sized knobs: {', '.join(sized) or '(none)'}")
             spec.absolute_pixels = list(dict.fromkeys(names))
         else:
             p = self.type.param(k)

@@ -140,3 +140,11 @@ def test_cel_bands_on_every_input_kind(kind, inputs):
     top = np.sort(counts)[::-1] / counts.sum()
     assert top[:3].sum() > 0.9, (kind, top[:6])  # three levels hold the surfaces (the rest: edge blends)
     assert top[1] > 0.02  # and more than one band is used
+
+
+@pytest.mark.parametrize("kind, derived", [("arnold", ["camera"]), ("nuke", []), ("blender", ["camera"])])
+def test_world_normals_are_recognised_on_every_naming(kind, derived, inputs):
+    """Arnold's N and Nuke's normals carry no space in their names: with a camera (the header's, or the one
+    recovered from P) the reader sees they are world space, as Blender's Normal pass is by convention."""
+    img = read_aovs(_pattern(inputs, kind), 1, roles=["normal"], derive=["camera"])
+    assert img.meta.normal_space == "world" and sorted(img.meta.derived) == derived

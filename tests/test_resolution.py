@@ -150,3 +150,15 @@ def test_documents_round_trip_the_new_keys():
     d = g.to_dict()
     assert d["reference_height"] == 270 and d["nodes"]["o"]["absolute_pixels"] == ["gap"]
     assert Graph.from_dict(d).to_dict() == d
+
+
+def test_world_unit_knobs_do_not_scale():
+    from npr_comp.registry import get
+
+    nt = get("StylizedShadow")
+    given = nt.resolve_params({"inflation": 4.0, "softness": 2.0, "abstraction": 1.0, "softness_gain": 0.5})
+    assert {k: v for k, v in nt.scale_params(given, 2.0).items() if k in nt.pixel_params} == {
+        "inflation": 8.0, "softness": 4.0, "abstraction": 2.0, "softness_gain": 1.0}
+    world = dict(given, world_units=True)  # then they are world lengths: the frame's size does not change them
+    assert nt.scale_params(world, 2.0) == world
+    assert nt.param("inflation").describe()["pixel_sized"] == "depends on params"

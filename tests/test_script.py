@@ -392,3 +392,24 @@ def test_run_script_uses_a_fresh_session(tmp_path):
         assert nuke.current() is outer and [n.name() for n in nuke.allNodes()] == ["Constant1"]
     assert [n.name() for n in inner.allNodes()] == ["Read1"]
     assert inner.root()["name"].value() == str(p.resolve())
+
+
+def test_reference_height_and_absolute_pixels_round_trip(tmp_path):
+    """Root reference_height and a node's absolute_pixels: knobs in a script, keys in the document."""
+    nuke.scriptClear()
+    nuke.root()["reference_height"].setValue(540)
+    o = nuke.createNode("Outline", "name o width 3 absolute_pixels {width}")
+    assert o["absolute_pixels"].value() == ["width"] and "absolute_pixels {width}" in o.writeKnobs()
+    with pytest.raises(ParamError, match=r"o.absolute_pixels: 'color' is not a pixel-sized knob of Outline; "
+                                         r"pixel-sized knobs: width"):
+        o["absolute_pixels"].setValue(["color"])
+    doc = nuke.graph().to_dict()
+    assert doc["reference_height"] == 540 and doc["nodes"]["o"]["absolute_pixels"] == ["width"]
+    code = nuke.to_python(nuke.graph())
+    assert 'root()["reference_height"].setValue(540)' in code and 'absolute_pixels=["width"]' in code
+    nuke.scriptClear()
+    ns: dict = {}
+    exec(compile(code, "generated", "exec"), ns)  # the generated script rebuilds the same document
+    assert nuke.graph().to_dict() == doc
+    nuke.root()["reference_height"].setValue(0)
+    assert nuke.graph().reference_height is None and "reference_height" not in nuke.graph().to_dict()

@@ -274,7 +274,7 @@ def read_aovs(
     got_roles = {r: c for r, c in all_roles.items() if all(ch in planes for ch in c)}
     derived: dict[str, str] = {}
     if depth_coverage and zname in planes and alpha_name in planes:
-        masked = _mask_depth_by_alpha(planes, zname, planes[alpha_name], depth_bg)
+        masked = _mask_depth_by_alpha(planes, zname, planes[alpha_name], depth_bg, camera)
         if masked:
             derived["depth"] = (f"masked by the beauty's alpha: {masked} pixels of depth where alpha < {COVERED} "
                                 f"(outside the visible edge) are background")
@@ -319,18 +319,20 @@ def read_aovs(
     return Image(planes, meta)
 
 
-def _mask_depth_by_alpha(planes: dict[str, np.ndarray], zname: str, alpha: np.ndarray, policy: str) -> int:
+def _mask_depth_by_alpha(planes: dict[str, np.ndarray], zname: str, alpha: np.ndarray, policy: str,
+                         camera: Camera | None) -> int:
     """Set depth to background where a real alpha is below :data:`COVERED`; returns how many surface pixels changed."""
-    a = np.asarray(alpha)
-    if not (a < 0.999).any():
+    if not real_alpha(alpha):
         return 0
     z = planes[zname]
-    with np.errstate(invalid="ignore"):
-        hidden = (a < COVERED) & np.isfinite(z) & (z > 0) & (z < 1e9) if policy == "auto" else (a < COVERED)
+    far = camera.far if camera is not None else None
+    if policy == "far" and far is None:
+        return 0  # no background convention to write (the nodes say so when they need depth)
+    hidden = (np.asarray(alpha) < COVERED) & np.isfinite(canonical_depth(z, background=policy, far=far))
     n = int(np.count_nonzero(hidden))
     if n:
         # the file's own convention for "no surface": 0 for a zero-background file, else +inf
-        uses_zero = policy == "zero" or (policy == "auto" and bool((z <= 0).any()))
+        uses_zero = policy == "zero" or (policy == "auto" and bool(np.any(z <= 0)))
         z = z.copy()
         z[hidden] = np.float32(0.0) if uses_zero else np.float32(np.inf)
         planes[zname] = z

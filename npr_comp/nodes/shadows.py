@@ -43,18 +43,23 @@ def _ss_produces(p: Mapping[str, Any]) -> list[str]:
     return [p["channel"]] if p["channel"] else ["shadow"]
 
 
+def _in_pixels(p: Mapping[str, Any]) -> bool:
+    """The distance knobs are pixel-sized (scaled with the frame) unless world_units puts them in world units."""
+    return not p["world_units"]
+
+
 @node(
     "StylizedShadow",
     inputs=[Input("image", needs=_ss_needs, doc="Image with a shadow matte shadow.<light> (1 lit, 0 in shadow).")],
     params=[
         Param.str("light", "", doc="Light whose shadow.<light> matte is stylized; empty: the header's first light's "
                   "matte, else the first shadow matte."),
-        Param.float("inflation", 0.0, min=-1e9, max=1e9, unit="px", pixel_sized=True,
+        Param.float("inflation", 0.0, min=-1e9, max=1e9, unit="px", pixel_sized=_in_pixels,
                     doc="i: the shadow grows outward by this much (shrinks when negative); world units with world_units."),
         Param.float("brightness", 0.0, min=0.0, max=1.0, doc="b: light level of full shadow (indirect light)."),
-        Param.float("softness", 0.0, min=0.0, max=1e9, unit="px", pixel_sized=True,
+        Param.float("softness", 0.0, min=0.0, max=1e9, unit="px", pixel_sized=_in_pixels,
                     doc="s: penumbra width, inside the inflated boundary; 0 = hard; world units with world_units."),
-        Param.float("abstraction", 0.0, min=0.0, max=1e6, unit="px", pixel_sized=True,
+        Param.float("abstraction", 0.0, min=0.0, max=1e6, unit="px", pixel_sized=_in_pixels,
                     doc="alpha: std of the Gaussian on the distance; larger = simpler shapes; 0 = none."),
         Param.float("p", 8.0, min=1.000001, max=1e9, doc="L_p averaging exponent (> 1): larger follows the "
                     "boundary more closely, smaller rounds its corners."),
@@ -72,7 +77,8 @@ def _ss_produces(p: Mapping[str, Any]) -> list[str]:
         Param.float("normal_threshold", 30.0, min=0.01, max=179.99, unit="deg",
                     doc="edge_aware: crease angle that separates surfaces."),
         Param.str("occluder", "", doc="Channel with the receiver-to-occluder distance (world units); empty: off."),
-        Param.float("softness_gain", 0.0, min=0.0, max=1e9, doc="Penumbra growth per world unit of occluder distance "
+        Param.float("softness_gain", 0.0, min=0.0, max=1e9, pixel_sized=_in_pixels,
+                    doc="Penumbra growth (pixels, or world units with world_units) per world unit of occluder distance "
                     "(needs occluder): contact-hardening shadows."),
         Param.float("brightness_falloff", 0.0, min=0.0, max=1e9, unit="world",
                     doc="Shadows fade over this occluder distance (needs occluder); 0 = off."),

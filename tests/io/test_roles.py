@@ -185,6 +185,8 @@ def test_parse_aov_overrides():
     (["shadowKey", "shadowFill"], ("shadowFill", "shadowKey")),
     (["shadowmask.R", "shadowmask.G", "shadowmask.B"], ("shadowmask.R",)),
     (["selfshadow.sun", "shadow.sun"], ("shadow.sun",)),
+    (["shadow_matte.R", "shadow_matte.G", "shadow_matte.B", "shadow_matte.A"], ("shadow_matte.R",)),  # Arnold
+    (["ViewLayer.Shadow.R", "ViewLayer.Shadow.G", "ViewLayer.Shadow.B"], ("ViewLayer.Shadow.R",)),  # Blender
 ])
 def test_shadow_matte_naming_variants(names, expect):
     roles = detect_roles(names)
