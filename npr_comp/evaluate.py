@@ -164,8 +164,9 @@ def make_plan(graph: Graph, outputs: Sequence[str] | None = None) -> Plan:
             source_needs[n] = {
                 "all": reg.ALL in needs,
                 "roles": {x for x in needs if x in ROLES},
-                "channels": {x for x in needs if x not in ROLES and x != reg.ALL},
+                "channels": {x for x in needs if x not in ROLES and x not in (reg.ALL, reg.CAMERA)},
                 "required": {x for x in out_required[n] if x in ROLES},
+                "camera": reg.CAMERA in needs,
             }
     fd: dict[str, bool] = {}
     for n in order:
@@ -305,7 +306,7 @@ class Evaluator:
                         args[inp_name] = live[u]
                     ctx.pixel_scale = self._pixel_scale(args)
                     if nt.pixel_params:
-                        params = nt.scale_params(params, ctx.pixel_scale, spec.absolute_pixels)
+                        params = nt.scale_params(params, ctx.pixel_scale, spec.absolute_pixels, _clamp_note(ctx))
                     result = self._call(nt, ctx, args, params)
                     self.computed[n] = self.computed.get(n, 0) + 1
                     live[n] = result
@@ -338,7 +339,7 @@ class Evaluator:
         if nt.is_source:
             sn = plan.source_needs.get(n, {})
             parts["needs"] = [sn.get("all"), sorted(sn.get("roles", ())), sorted(sn.get("channels", ())),
-                              sorted(sn.get("required", ()))]
+                              sorted(sn.get("required", ())), sn.get("camera", False)]
         if nt.fingerprint is not None:
             parts["fingerprint"] = nt.fingerprint(params, ctx)
         return _digest(parts)
@@ -364,6 +365,13 @@ class Evaluator:
         if not isinstance(result, Image):
             raise TypeError(f"node type {nt.name} returned {type(result).__name__}, not Image")
         return result
+
+
+def _clamp_note(ctx: reg.Context) -> Callable[[str, float, float], None]:
+    def note(name: str, wanted: float, used: float) -> None:
+        ctx.warn_once(f"clamp:{name}", f"{name} scaled to this frame ({ctx.pixel_scale:.3g} x the reference height) "
+                      f"would be {wanted:.4g}, outside its range: using {used:.4g}")
+    return note
 
 
 def evaluate(graph: Graph, outputs: Sequence[str] | None = None, frame: int | None = None) -> dict[str, Image]:

@@ -262,6 +262,9 @@ class Graph:
         """Every problem against the registry, each with its JSON path (empty: valid)."""
         problems: list[str] = []
         types = reg.registry()
+        rh = self.reference_height
+        if rh is not None and (isinstance(rh, bool) or not isinstance(rh, int) or not 1 <= rh <= 65536):
+            problems.append(f"reference_height: expected an integer in [1, 65536] (frame lines), got {rh!r}")
         for name, spec in self.nodes.items():
             where = f"nodes.{name}"
             nt = types.get(spec.op)

@@ -49,12 +49,17 @@ __all__ = [
     "registry",
     "get",
     "ALL",
+    "CAMERA",
 ]
 
 log = logging.getLogger("npr_comp")
 
 #: Sentinel need meaning "every channel of the input".
 ALL = "*"
+#: Need meaning "the camera, when the source can tell it": a node that uses the camera (world-space normals
+#: and lights, view vectors) lists it, and a Read of a file without camera matrices recovers one from its
+#: position pass. Never an error when absent.
+CAMERA = "@camera"
 
 _PARAM_TYPES = ("float", "int", "bool", "str", "choice", "color", "floats", "json", "path", "channels")
 
@@ -379,8 +384,9 @@ class Context:
     base_dir : Path
         Folder that relative paths resolve against (the graph file's folder).
     channels : dict
-        For source nodes: ``{"roles": set, "channels": set, "all": bool}``,
-        what downstream nodes need (so a reader loads only that).
+        For source nodes: ``{"roles": set, "channels": set, "all": bool, "required": set, "camera": bool}``,
+        what downstream nodes need (so a reader loads only that): ``required`` the roles some node cannot do
+        without (a reader may derive those), ``camera`` whether some node uses the camera (:data:`CAMERA`).
     pixel_scale : float
         Frame height over the graph's reference height: the factor the
         evaluator applied to the node's pixel-sized knobs (1 for nodes with no
@@ -470,13 +476,15 @@ class NodeType:
         """Names of the pixel-sized knobs (those scaled with the frame height)."""
         return tuple(p.name for p in self.params if p.pixel_sized)
 
-    def scale_params(self, params: Mapping[str, Any], scale: float,
-                     absolute: Iterable[str] = ()) -> dict[str, Any]:
+    def scale_params(self, params: Mapping[str, Any], scale: float, absolute: Iterable[str] = (),
+                     on_clamp: Callable[[str, float, float], None] | None = None) -> dict[str, Any]:
         """Resolved params with the pixel-sized knobs multiplied by ``scale``.
 
-        Floats are multiplied; integers are rounded and kept at or above
-        their minimum (a 1 px box stays at least 1 px). Knobs named in
-        ``absolute`` keep their values (absolute pixels).
+        Floats are multiplied, integers rounded; both are kept within the
+        knob's declared range (a 1 px box stays at least 1 px; a stroke never
+        gets shorter than its op allows), and ``on_clamp(name, wanted, used)``
+        hears of every value that had to be. Knobs named in ``absolute`` keep
+        their values (absolute pixels).
 
         Examples
         --------
@@ -496,9 +504,13 @@ class NodeType:
                 continue
             if callable(p.pixel_sized) and not p.pixel_sized(params):
                 continue
-            v = out[p.name] * scale
+            wanted = out[p.name] * scale
+            v = min(max(wanted, p.min if p.min is not None else -math.inf), p.max if p.max is not None else math.inf)
             if p.type == "int":
-                v = max(int(round(v)), int(p.min) if p.min is not None else 0)
+                v = int(min(max(round(v), math.ceil(p.min) if p.min is not None else 0),
+                            math.floor(p.max) if p.max is not None else 2**62))
+            if on_clamp is not None and abs(v - wanted) > (0.5 if p.type == "int" else 1e-9 * abs(wanted)):
+                on_clamp(p.name, wanted, v)
             out[p.name] = v
         return out
 

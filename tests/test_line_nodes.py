@@ -338,9 +338,10 @@ def test_beachball_silhouette_on_the_visible_edge(shared_data):
     assert line.sum() > 3000 and d.max() <= 2.5 and np.median(d) <= 1.0
     old = run("Outline", img, silhouette_source="depth", **knobs)["lines"] > 0.5
     assert np.median(_distance_to_contour(old, alpha)) > 10  # the depth silhouette floats off the visible edge
-    masked = read_aovs(str(shared_data / "Beachball" / "multipart.0001.exr"), frame=1)  # depth_coverage: the Read's
-    assert "depth" in masked.meta.derived  # default masks depth by the alpha, so even the depth silhouette is
-    on_depth = run("Outline", masked, silhouette_source="depth", **knobs)["lines"] > 0.5  # on the visible edge
+    masked = read_aovs(str(shared_data / "Beachball" / "multipart.0001.exr"), frame=1,  # as the Read node reads it
+                       depth_coverage=True)
+    assert "depth" in masked.meta.derived  # depth masked by the alpha, so even the depth silhouette is on the
+    on_depth = run("Outline", masked, silhouette_source="depth", **knobs)["lines"] > 0.5  # visible edge
     assert np.median(_distance_to_contour(on_depth, alpha)) <= 1.5
 
 

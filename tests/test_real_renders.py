@@ -18,11 +18,13 @@ from npr_comp.evaluate import Evaluator
 from npr_comp.graph import load_graph
 from npr_comp.io.aovs import read_aovs
 
-from .renders import BEACHBALL, BLENDER, EXAMPLE, write_renamed
+from .renders import BEACHBALL, BLENDER, EXAMPLE, SHARED, write_renamed
+
+SHARED_BLENDER = SHARED / "blender" / "shot.####.exr"
 
 ROOT = Path(__file__).resolve().parents[1]
 GRAPHS = sorted((ROOT / "graphs").glob("*.json"))
-KINDS = ("example", "blender", "arnold", "nuke", "beachball")
+KINDS = ("example", "blender", "arnold", "nuke", "shared_blender", "beachball")
 # The runs that cannot render: the look needs a pass the input lacks and no sound derivation exists.
 MISSING = {
     ("stylized_shadows", "arnold"): "shadow",
@@ -38,6 +40,8 @@ def inputs(tmp_path_factory) -> dict[str, str]:
            "arnold": write_renamed("arnold", d / "arnold"), "nuke": write_renamed("nuke", d / "nuke")}
     if Path(str(BEACHBALL).replace("####", "0001")).exists():
         out["beachball"] = str(BEACHBALL)
+    if Path(str(SHARED_BLENDER).replace("####", "0001")).exists():  # no Shadow pass: the matte is derived
+        out["shared_blender"] = str(SHARED_BLENDER)
     return out
 
 
@@ -54,7 +58,7 @@ def test_every_graph_on_every_input_kind(graph, kind, inputs, tmp_path, capsys):
     out = tmp_path / "o.####.png"
     writes = load_graph(graph).nodes_of_op("Write")
     strict = [a for w in writes for a in ("--set", f"{w}.nonfinite=error")]  # NaN/inf in the result fail the run
-    rc = cli(["run", str(graph), "--input", pattern, "--frames", "1-2" if kind != "blender" else "1", "--output",
+    rc = cli(["run", str(graph), "--input", pattern, "--frames", "1" if "blender" in kind else "1-2", "--output",
               str(out), "-q", *strict])
     err = capsys.readouterr().err
     missing = MISSING.get((graph.stem, kind))

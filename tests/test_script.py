@@ -401,7 +401,7 @@ def test_reference_height_and_absolute_pixels_round_trip(tmp_path):
     o = nuke.createNode("Outline", "name o width 3 absolute_pixels {width}")
     assert o["absolute_pixels"].value() == ["width"] and "absolute_pixels {width}" in o.writeKnobs()
     with pytest.raises(ParamError, match=r"o.absolute_pixels: 'color' is not a pixel-sized knob of Outline; "
-                                         r"pixel-sized knobs: width"):
+                                         r"pixel-sized knobs: min_pixels, width"):
         o["absolute_pixels"].setValue(["color"])
     doc = nuke.graph().to_dict()
     assert doc["reference_height"] == 540 and doc["nodes"]["o"]["absolute_pixels"] == ["width"]

@@ -9,6 +9,7 @@ and records the conventions it resolved in :class:`~npr_comp.image.ImageMeta`.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import re
@@ -25,7 +26,10 @@ from ..ops.depth import canonical_depth, parse_depth_background
 from .exr import ExrInfo, probe_exr, read_exr
 from .images import FORMATS as IMAGE_FORMATS
 from .images import read_image
-from .derived import DERIVABLE, ID_CHANNEL, NORMAL_CHANNELS, derive_ids, derive_normals, pick, real_alpha, solve_camera
+from ..ops.alpha import COVERED
+from ..ops.alpha import is_real_alpha as real_alpha
+from .derived import (DERIVABLE, ID_CHANNEL, NORMAL_CHANNELS, SHADOW_CHANNEL, derive_ids, derive_normals, derive_shadow,
+                      pick, solve_camera)
 from .roles import detect_roles
 from .sequence import frame_path, parse_pattern
 
@@ -35,8 +39,6 @@ __all__ = ["NORMAL_SPACES", "read_aovs", "resolve_path", "describe"]
 NORMAL_SPACES = ("auto", "camera", "world", "unknown")
 
 _EXR_MAGIC = b"\x76\x2f\x31\x01"
-#: Alpha at and above which a pixel shows its surface (the visible edge is the 0.5 coverage contour).
-COVERED = 0.5
 _BLENDER_NORMAL = re.compile(r".+\.Normal\.[XYZ]")
 # Header attributes that describe the file rather than this one view's image.
 _DROP_ATTRS = {"multiView"}
@@ -131,7 +133,8 @@ def read_aovs(
     fill: float = 0.0,
     info: ExrInfo | None = None,
     derive: Iterable[str] = (),
-    depth_coverage: bool = True,
+    depth_coverage: bool = False,
+    attributes: Mapping[str, Any] | None = None,
 ) -> Image:
     """Read a render's AOVs (one frame, one view) as an :class:`~npr_comp.image.Image`.
 
@@ -188,7 +191,12 @@ def read_aovs(
         motion-blurred or padded depth pass reaches further (OpenEXR's
         Beachball, by about 20 px of faint blur fringe), so looks would
         shade and outline a halo. The beauty's alpha is read for it whenever
-        depth is; recorded in ``meta.derived["depth"]``.
+        depth is; recorded in ``meta.derived["depth"]``. Off by default: the
+        Read node turns it on for graphs whose nodes interpret depth (not for
+        a passthrough that writes every channel as it was).
+    attributes : mapping, optional
+        Header attributes that override the file's (the Read node's camera
+        knobs), applied before the camera is built, so derivations use them.
 
     Returns
     -------
@@ -261,6 +269,7 @@ def read_aovs(
     view_parts = [p.index for p in info.parts if info.views and p.view == (view or info.hero)]
     attr_part = view_parts[0] if view_parts else 0
     attrs = {k: v for k, v in info.parts[attr_part].attributes.items() if k not in _DROP_ATTRS}
+    attrs.update(attributes or {})
     camera = camera_from_attributes(attrs)
     pixel_aspect = _pixel_aspect(attrs.get("pixelAspectRatio"))
     plan = _DerivePlan.make(set(_names(derive)), all_roles, camera)
@@ -279,7 +288,8 @@ def read_aovs(
             derived["depth"] = (f"masked by the beauty's alpha: {masked} pixels of depth where alpha < {COVERED} "
                                 f"(outside the visible edge) are background")
     if plan.camera:
-        solved = solve_camera(pick(planes, all_roles["position"]), pixel_aspect=pixel_aspect)
+        solved = solve_camera(pick(planes, all_roles["position"]), pixel_aspect=pixel_aspect,
+                              refine=_is_half(info, mapping, all_roles["position"][0]))
         if solved is not None:
             camera, derived["camera"] = solved.camera, solved.note
     space = _resolve_normal_space(normal_space, attrs, got_roles.get("normal", ()), planes, camera, pixel_aspect)
@@ -287,10 +297,9 @@ def read_aovs(
         far = camera.far if camera is not None else None
         z = canonical_depth(planes[zname], background=depth_bg, far=far) if zname in planes else None
         if plan.normal and z is not None:
-            part, stored = mapping[zname]
-            half = any(c.name == stored and c.pixel_type == "half" for c in info.parts[part].channels)
             new, derived["normal"] = derive_normals(z, camera, pixel_aspect,
-                                                    "recovered" if "camera" in derived else "file's", quantized=half)
+                                                    "recovered" if "camera" in derived else "file's",
+                                                    quantized=_is_half(info, mapping, zname))
             planes.update(new)
             got_roles["normal"], space = NORMAL_CHANNELS, "camera"
         if plan.id:
@@ -300,7 +309,17 @@ def read_aovs(
                 new, derived["id"] = derive_ids(z, alpha)
                 planes.update(new)
                 got_roles["id"] = (ID_CHANNEL,)
-    for helper in set(planes) - asked - set(NORMAL_CHANNELS) - {ID_CHANNEL}:
+    if plan.shadow:
+        zc = canonical_depth(planes[zname], background=depth_bg, far=camera.far if camera else None) if zname in planes else None
+        made = derive_shadow(pick(planes, all_roles["beauty"][:3]), pick(planes, all_roles["albedo"]),
+                             pick(planes, all_roles["normal"]), space, None if zc is None else np.isfinite(zc), camera)
+        if made is not None:
+            new, light, derived["shadow"] = made
+            planes.update(new)
+            got_roles["shadow"] = (SHADOW_CHANNEL,)
+            if not attrs.get("npr:lights"):
+                attrs = {**attrs, "npr:lights": json.dumps([light])}
+    for helper in set(planes) - asked - set(NORMAL_CHANNELS) - {ID_CHANNEL, SHADOW_CHANNEL}:
         del planes[helper]  # read only to derive something (P for the camera, alpha for the coverage)
     got_roles = {r: c for r, c in got_roles.items() if all(ch in planes for ch in c)}
     meta = ImageMeta(
@@ -317,6 +336,12 @@ def read_aovs(
         derived=derived,
     )
     return Image(planes, meta)
+
+
+def _is_half(info: ExrInfo, mapping: Mapping[str, tuple[int, str]], name: str) -> bool:
+    """Whether a channel of the view is stored as half floats (about three significant digits)."""
+    part, stored = mapping[name]
+    return any(c.name == stored and c.pixel_type == "half" for c in info.parts[part].channels)
 
 
 def _mask_depth_by_alpha(planes: dict[str, np.ndarray], zname: str, alpha: np.ndarray, policy: str,
@@ -346,6 +371,7 @@ class _DerivePlan:
     camera: bool = False
     normal: bool = False
     id: bool = False
+    shadow: bool = False
     reads: list[str] = field(default_factory=list)
 
     @classmethod
@@ -356,6 +382,8 @@ class _DerivePlan:
         normal = "normal" in derive and "normal" not in roles and "depth" in roles
         beauty = roles.get("beauty", ())
         ids = "id" in derive and "id" not in roles and ("depth" in roles or len(beauty) >= 4)
+        shadow = ("shadow" in derive and "shadow" not in roles and len(beauty) >= 3 and "albedo" in roles
+                  and "normal" in roles)
         # Derived normals are better with the true field of view, so they ask for the camera too.
         want_camera = ("camera" in derive or normal) and camera is None and "position" in roles
         reads: list[str] = []
@@ -365,7 +393,14 @@ class _DerivePlan:
             reads += roles.get("depth", ())
         if ids:
             reads += beauty[3:4]
-        return cls(want_camera, normal, ids, reads)
+        if shadow:
+            reads += [*beauty[:3], *roles["albedo"], *roles["normal"], *roles.get("depth", ())]
+        return cls(want_camera, normal, ids, shadow, reads)
+
+    @property
+    def derived(self) -> list[str]:
+        """The roles this plan derives, in :data:`~npr_comp.io.derived.DERIVABLE` order."""
+        return [r for r in DERIVABLE if getattr(self, r)]
 
 
 def _pixel_aspect(value: Any) -> float:
@@ -585,8 +620,7 @@ def describe(path: str | os.PathLike[str]) -> str:
         if camera.world_to_camera is not None:
             eye = np.linalg.inv(camera.world_to_camera)[:3, 3]
             lines.append("  eye (world): " + _fmt_value(eye))
-    derivable = [f"{r} from {src}" for r, src in DERIVABLE.items()
-                 if r not in hero_roles and any(x in hero_roles for x in ("depth", "beauty") if x in src)]
+    derivable = [f"{r} from {DERIVABLE[r]}" for r in _DerivePlan.make(set(DERIVABLE), hero_roles, camera).derived]
     if derivable:
         lines.append("derived when a node requires it: " + "; ".join(derivable))
     notable = [(k, attrs[k]) for k in _NOTABLE if k in attrs]

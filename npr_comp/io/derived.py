@@ -9,11 +9,15 @@ what       from                                         how
 camera     the position pass (``P``, ``Position``)      :func:`~npr_comp.camera_solve.camera_from_positions`
 normal     depth (and the camera, or an assumed fov)    :func:`~npr_comp.ops.derive.normals_from_depth`
 id         depth and/or alpha                           :func:`~npr_comp.ops.derive.regions_from_depth`
+shadow     beauty, albedo, normals (one sun)            :func:`~npr_comp.ops.derive.shadow_from_shading`
 ========== ============================================ ==========================
 
 A renderer's own shadow pass (Blender's ``Shadow``, Arnold's
-``shadow_matte``) is not derived: the role detection already reads it as the
-``shadow`` role. Derived channels are named ``derived.<role>...`` and
+``shadow_matte``) is read as the ``shadow`` role and wins; without one, the
+matte comes from the diffuse shading under the directional light fitted to
+it (:func:`~npr_comp.ops.derive.fit_directional_light`), and that light is
+published in ``npr:lights`` (named ``derived``) so the looks light the
+scene as the matte was made. Derived channels are named ``derived.<role>...`` and
 recorded in :attr:`~npr_comp.image.ImageMeta.derived` (role -> how), which
 ``npr-comp info`` and the run's log show.
 """
@@ -26,21 +30,24 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..image import Camera
+from ..ops.alpha import is_real_alpha as real_alpha  # noqa: F401  (re-exported for the reader)
 
-__all__ = ["DERIVABLE", "NORMAL_CHANNELS", "ID_CHANNEL", "CameraSolve", "solve_camera", "derive_normals",
-           "derive_ids"]
+__all__ = ["DERIVABLE", "NORMAL_CHANNELS", "ID_CHANNEL", "SHADOW_CHANNEL", "DERIVED_LIGHT", "CameraSolve",
+           "solve_camera", "derive_normals", "derive_ids", "derive_shadow"]
 
 #: Roles :func:`read_aovs` can derive, and what each is derived from.
 DERIVABLE: dict[str, str] = {
     "normal": "depth",
     "id": "depth and alpha",
+    "shadow": "beauty, albedo and normals",
 }
+SHADOW_CHANNEL = "shadow.derived"
+#: Name of the light fitted to the shading when a shadow matte is derived (published in ``npr:lights``).
+DERIVED_LIGHT = "derived"
 NORMAL_CHANNELS = ("derived.N.X", "derived.N.Y", "derived.N.Z")
 #: Gaussian sigma, as a fraction of the frame height, that half-float depth is smoothed with before
 #: normals are derived from it (0.6 %: 10 px on a 1556-line 2K frame).
 HALF_DEPTH_SIGMA = 0.006
-#: Reprojection error (pixels) of the plain DLT above which the camera is refined by least squares.
-REFINE_ABOVE_PX = 0.01
 ID_CHANNEL = "derived.id"
 
 
@@ -61,7 +68,7 @@ class CameraSolve:
     note: str
 
 
-def solve_camera(position: np.ndarray, *, pixel_aspect: float = 1.0) -> CameraSolve | None:
+def solve_camera(position: np.ndarray, *, pixel_aspect: float = 1.0, refine: bool = False) -> CameraSolve | None:
     """The pinhole camera of a world-space position pass, or None when it cannot be solved.
 
     Parameters
@@ -71,15 +78,14 @@ def solve_camera(position: np.ndarray, *, pixel_aspect: float = 1.0) -> CameraSo
         counts as no surface).
     pixel_aspect : float
         Pixel aspect ratio of the file.
+    refine : bool
+        Refine the DLT by least squares (SciPy). The plain DLT already
+        reaches float32's noise floor on clean passes; refining pays on
+        half-float or noisy positions (the reader asks for it on half P).
     """
     from ..camera_solve import camera_from_positions
 
-    # The plain DLT already reaches float32's noise floor on clean passes; the (slower, SciPy) refinement only
-    # pays on noisy or half-float positions.
-    fit = camera_from_positions(position, pixel_aspect=pixel_aspect, refine=False)
-    if fit is None or fit.rms_px > REFINE_ABOVE_PX:
-        refined = camera_from_positions(position, pixel_aspect=pixel_aspect)
-        fit = refined if refined is not None and (fit is None or refined.rms_px < fit.rms_px) else fit
+    fit = camera_from_positions(position, pixel_aspect=pixel_aspect, refine=refine)
     if fit is None:
         return None
     yfov = f", yfov {np.degrees(fit.camera.yfov):.2f} deg" if fit.camera.yfov else ""
@@ -134,12 +140,46 @@ def derive_ids(depth: np.ndarray | None, alpha: np.ndarray | None) -> tuple[dict
     return {ID_CHANNEL: ids}, f"regions of {' and '.join(srcs)} ({k} found)"
 
 
-def real_alpha(alpha: np.ndarray | None) -> bool:
-    """Whether an alpha plane carries coverage (some pixel below 0.999), not an opaque film's all-1."""
-    if alpha is None:
-        return False
-    a = np.asarray(alpha)
-    return bool(np.any(a < 0.999))
+def derive_shadow(beauty: np.ndarray, albedo: np.ndarray, normals: np.ndarray, space: str,
+                  valid: np.ndarray | None, camera: Camera | None) -> tuple[dict[str, np.ndarray], dict, str] | None:
+    """A shadow matte from the render's diffuse shading, the light it was fitted under, and how; None if no fit.
+
+    Parameters
+    ----------
+    beauty, albedo : ndarray
+        ``(H, W, 3)`` linear RGB.
+    normals : ndarray
+        ``(H, W, 3)`` normals as stored, in ``space`` (``"camera"`` or ``"world"``).
+    space : str
+        The normals' space: the fitted light's direction is given in it (and in
+        camera space too when ``camera`` relates world to camera).
+    valid : ndarray of bool, optional
+        Surface pixels.
+    camera : Camera or None
+        The file's (or recovered) camera.
+
+    Returns
+    -------
+    (planes, light, note) or None
+        ``{SHADOW_CHANNEL: (H, W) visibility}``, an ``npr:lights`` entry named
+        :data:`DERIVED_LIGHT`, and one line for the log.
+    """
+    from ..ops.derive import fit_directional_light, shadow_from_shading
+
+    w = np.array([0.2126, 0.7152, 0.0722], np.float32)
+    b, a = beauty @ w, albedo @ w
+    fit = fit_directional_light(b, a, normals, valid=valid)
+    if fit is None:
+        return None
+    matte = shadow_from_shading(b, a, normals, fit, valid=valid)
+    d = [round(float(x), 4) for x in fit.direction]
+    light: dict = {"name": DERIVED_LIGHT, "type": "directional", f"direction_{space}": d}
+    if space == "world" and camera is not None and camera.world_to_camera is not None:
+        c = np.asarray(camera.world_to_camera, np.float64)[:3, :3] @ fit.direction
+        light["direction_camera"] = [round(float(x), 4) for x in c / np.linalg.norm(c)]
+    note = (f"from the beauty over the albedo, under a directional light fitted to the shading: towards {d} "
+            f"({space} space), ambient {fit.ambient:.2f}, gain {fit.gain:.2f}, {fit.inliers:.0%} of the pixels explained")
+    return {SHADOW_CHANNEL: matte}, light, note
 
 
 def pick(planes: Mapping[str, np.ndarray], names: Sequence[str]) -> np.ndarray | None:

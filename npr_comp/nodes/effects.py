@@ -17,7 +17,7 @@ from ..ops import effects as ops
 from ..ops import shading as sh
 from ..ops.depth import canonical_depth
 from ..ops.edges import depth_edges, draw_lines, line_coverage
-from ..registry import Context, Input, Param, node
+from ..registry import CAMERA, Context, Input, Param, node
 from ._common import foreground_ids, get_depth, get_ids, get_rgba, with_matte, with_rgba
 from .shading import (check_ramp, finish, light_params, load_ramp, raw_normal_planes, resolve_light, surface_mask,
                       view_space_normals)
@@ -26,13 +26,9 @@ from .shading import (check_ramp, finish, light_params, load_ramp, raw_normal_pl
 # ---------------------------------------------------------------------------
 # Liquid
 # ---------------------------------------------------------------------------
-def _liquid_needs(p: Mapping[str, Any]) -> list[str]:
-    return ["normal", "depth"]
-
-
 @node(
     "Liquid",
-    inputs=[Input("image", needs=_liquid_needs, optional_needs=("id", "beauty", "backdepth"),
+    inputs=[Input("image", needs=("normal", "depth"), optional_needs=("id", "beauty", "backdepth", CAMERA),
                   doc="AOVs: normals, depth, backZ (farthest back face) for thin regions (without it: no thin "
                       "regions, warned), ids to pick the liquid.")],
     params=[
@@ -178,7 +174,7 @@ def _textures(ctx: Context, normal_texture: str, color_texture: str, size: int, 
 
 @node(
     "Smoke",
-    inputs=[Input("image", required=False, needs=(), optional_needs=("beauty", "depth"),
+    inputs=[Input("image", required=False, needs=(), optional_needs=("beauty", "depth", CAMERA),
                   doc="Optional scene: the smoke is composited over its beauty, hidden behind its depth, seen by its camera.")],
     params=[
         Param.int("count", 36, min=0, max=100000, doc="Number of particles."),

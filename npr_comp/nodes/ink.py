@@ -24,7 +24,7 @@ from ..image import Image, ImageMeta
 from ..io.images import read_image
 from ..ops import ink as ops
 from ..ops.paper import PAPER_FITS, paper_fit, xuan_paper
-from ..registry import Context, Input, Param, node
+from ..registry import CAMERA, Context, Input, Param, node
 from ._common import RGBA, get_depth, get_normals, light_direction, lights_of, with_matte, with_rgba
 from .shading import check_light_direction
 
@@ -288,7 +288,7 @@ _INK_DOC = "Ink tone: black or brown pine-soot ink, or custom (ink_color)."
 @node(
     "InkWash",
     inputs=[
-        Input("image", needs=("normal",), optional_needs=("depth", "id", "beauty"),
+        Input("image", needs=("normal",), optional_needs=("depth", "id", "beauty", CAMERA),
               doc="AOVs: normals (camera space, or world space with a camera) and, for the boundary and "
                   "fallback lines, depth and/or ids; a beauty only lends its alpha."),
         Input("paper", needs=("beauty",), optional_needs=(FIBRES,), passthrough=False, required=False,

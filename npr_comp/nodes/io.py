@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ..camera import camera_attributes, camera_from_attributes
+from ..camera import camera_attributes
 from ..errors import ChannelError, InputError, ParamError
 from ..image import ROLES, Image
 from ..io import sequence
@@ -152,17 +152,15 @@ def read(ctx: Context, *, file: str, view: str, aovs: Any, depth_background: str
         fill=fill,
         info=info,
         derive=_to_derive(need, bool(overrides)),
-        depth_coverage=depth_coverage,
+        # not for a passthrough of every channel (Read -> Write all): the depth is written as stored
+        depth_coverage=depth_coverage and not need.get("all"),
+        attributes=overrides,
     )
     available = tuple(info.view_channels(view or None)) if info is not None else img.names
     meta = img.meta.evolve(frame=ctx.frame, available=available)
     if img.meta.derived:
         ctx.warn_once("derived", "derived what the file lacks: " + "; ".join(
-            f"{k} {v.split(':')[0]}" for k, v in img.meta.derived.items()) + " (npr-comp info FILE shows the details)")
-    if overrides:
-        attrs = dict(img.meta.attributes)
-        attrs.update(overrides)
-        meta = meta.evolve(camera=camera_from_attributes(attrs), attributes=attrs)
+            f"{k} {v.split(':')[0]}" for k, v in img.meta.derived.items()))
     if not img.names and info is not None:  # nothing needed but the size (e.g. a format input)
         x0, y0, x1, y1 = info.display_window
         return Image({}, meta, shape=(y1 - y0 + 1, x1 - x0 + 1))
@@ -171,10 +169,10 @@ def read(ctx: Context, *, file: str, view: str, aovs: Any, depth_background: str
 
 def _to_derive(need: Mapping[str, Any], camera_given: bool) -> list[str]:
     """What the Read derives when the file lacks it: the derivable roles some node requires, and the camera
-    (from the position pass) when geometry is used (normals, positions or depth: world-space normals and
-    lights, view vectors, world-unit sizes) and no camera knob is set."""
+    (from the position pass) when some node uses it (:data:`~npr_comp.registry.CAMERA`) and no camera knob
+    is set."""
     out = sorted(set(need.get("required", ())) & set(DERIVABLE))
-    if not camera_given and (need.get("all") or {"normal", "position", "depth"} & set(need.get("roles", ()))):
+    if not camera_given and need.get("camera"):
         out.append("camera")
     return out
 

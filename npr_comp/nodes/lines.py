@@ -20,7 +20,7 @@ from ..errors import ChannelError, ParamError
 from ..image import Image
 from ..ops import edges as ops
 from ..ops import strokes as sops
-from ..registry import Context, Input, Param, node
+from ..registry import CAMERA, Context, Input, Param, node
 from ._common import foreground_ids, get_depth, get_ids, get_normals, get_rgba, with_matte, with_rgba
 
 _CHANNEL_DOC = "Name of the output matte channel (added to the image; other channels pass through)."
@@ -198,7 +198,8 @@ def color_edges(ctx: Context, aovs: Image, *, threshold: float, operator: str, c
 
 @node(
     "SilhouetteEdges",
-    inputs=[Input("aovs", needs=("normal",), doc="Image with normals (and camera metadata for perspective views).")],
+    inputs=[Input("aovs", needs=("normal",), optional_needs=(CAMERA,),
+                  doc="Image with normals (and camera metadata for perspective views).")],
     params=[
         Param.float("threshold", 0.15, min=1e-4, max=1.0, doc="V·N at or below which a pixel is on the silhouette band (eq 22)."),
         Param.float("lower", 0.0, min=-1.0, max=0.9999, doc=_LOWER_DOC),
@@ -356,13 +357,14 @@ def _finish_rgba(img: Image, rgba: np.ndarray | None, channel: str, cov: np.ndar
 @node(
     "Outline",
     inputs=[
-        Input("image", needs=(), optional_needs=("beauty", "depth", "normal", "id"),
+        Input("image", needs=lambda p: [CAMERA] if p["use_vn"] else [], optional_needs=("beauty", "depth", "normal", "id"),
               doc="Image with beauty and whichever of depth, normals, ids it has."),
     ],
     params=[
         *detection_params(),
         Param.choice("lines", "all", list(ops.OUTLINE_LINES), doc="Which lines to draw: all, outer (silhouettes) or inner (creases, ids)."),
-        Param.int("min_pixels", 0, min=0, max=1000000, doc="Drop edge specks of fewer pixels (8-connected), e.g. from stray depth samples; 0: keep all."),
+        Param.int("min_pixels", 0, min=0, max=1000000, unit="px", pixel_sized=True,
+                  doc="Drop edge specks of fewer pixels (8-connected), e.g. from stray depth samples; 0: keep all."),
         Param.float("width", 2.0, min=0.0, max=256.0, unit="px", pixel_sized=True, doc="Width of the outer lines (and the inner ones, times inner_scale)."),
         Param.float("inner_scale", 1.0, min=0.0, max=16.0, doc="Inner line width as a fraction of width."),
         Param.color("color", _LINE_COLOR, doc="Line colour (RGBA, linear)."),

@@ -13,7 +13,7 @@ import numpy as np
 from ..errors import ChannelError, InputError, ParamError
 from ..image import Image
 from ..ops import pencil as ops
-from ..registry import Context, Input, Param, node
+from ..registry import CAMERA, Context, Input, Param, node
 from ._common import foreground_ids as _fg_ids
 from ._common import get_ids, get_normals, get_rgba, with_matte, with_rgba
 from .shading import (NORMALS_SPACE_DOC, light_params, normal_space_of, raw_normal_planes, shading_light,
@@ -90,7 +90,7 @@ def _paper(ctx: Context, shape: tuple[int, int], paper: str, seed: int, scale: f
 
 @node(
     "Pencil",
-    inputs=[Input("image", needs=_needs, optional_needs=("depth", "beauty", "shadow", "id"),
+    inputs=[Input("image", needs=_needs, optional_needs=("depth", "beauty", "shadow", "id", CAMERA),
                   doc="AOVs: normals (tone from N·L, stroke directions) or a beauty (tone from luminance).")],
     params=[
         Param.choice("tone", "diffuse", ["diffuse", "luminance"],

@@ -20,9 +20,10 @@ from ..camera import camera_positions, pixel_rays
 from ..errors import ChannelError, ParamError
 from ..image import Image
 from ..ops import shading as ops
+from ..ops.alpha import is_real_alpha
 from ..ops.depth import AUTO_FAR, background_mask
 from ..ops.ramps import RAMP_FILTERS, Ramp, band_ramp, for_rows, parse_ramp, read_ramp, read_ramp2d
-from ..registry import Context, Input, Param, node
+from ..registry import CAMERA, Context, Input, Param, node
 from ._common import RGBA, get_ids, get_normals, light_direction, lights_of, with_rgba
 
 #: Camera-space direction (towards the light) used when neither a knob nor the header gives one.
@@ -320,12 +321,14 @@ def coverage(img: Image) -> np.ndarray | None:
     """The beauty's alpha when it carries coverage (some pixel below 0.999), else None (no alpha, or an opaque film).
 
     Where it is real, the visible edge of the objects is the alpha's, not the depth pass's (OpenEXR's
-    Beachball has depth 20 px beyond its alpha): looks shade only where alpha > 0 and keep its soft edge.
+    Beachball has depth 20 px beyond its alpha): looks shade only where alpha > 0 (the Read's
+    depth_coverage already makes depth background below alpha 0.5, so there the render's own beauty
+    fringe shows) and :func:`finish` premultiplies by it.
     """
     if not img.has_role("beauty") or len(img.role("beauty")) < 4:
         return None
     a = img[img.role("beauty")[3]]
-    return img.memo("real_alpha", lambda: a if bool((a < 0.999).any()) else None)
+    return img.memo("real_alpha", lambda: a if is_real_alpha(a) else None)
 
 
 def surface_mask(img: Image, planes: tuple[np.ndarray, ...] | None = None) -> np.ndarray:
@@ -384,9 +387,24 @@ def material_planes(ctx: Context, img: Image, source: str,
         names = img.role(source)
         if len(names) < 3 and source == "albedo":
             img.role_stack("albedo", 3)  # raises naming the channels
-        return img[names[0]], img[names[min(1, len(names) - 1)]], img[names[min(2, len(names) - 1)]]
+        planes = img[names[0]], img[names[min(1, len(names) - 1)]], img[names[min(2, len(names) - 1)]]
+        a = coverage(img) if source == "beauty" else None
+        if a is not None:  # a premultiplied beauty: its colour, not colour x coverage (finish applies the coverage)
+            return img.memo("straight_beauty", lambda: _unpremultiply(planes, a))
+        return planes
     h, w = img.shape
     return tuple(np.broadcast_to(np.float32(c), (h, w)) for c in color[:3])  # type: ignore[return-value]
+
+
+def _unpremultiply(planes: Sequence[np.ndarray], alpha: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Straight colour of premultiplied planes: divided by alpha where 0 < alpha < 1 (elsewhere unchanged)."""
+    part = (alpha > 0) & (alpha < 1)
+    out = []
+    for p in planes:
+        q = p.copy()
+        q[part] = p[part] / alpha[part]
+        out.append(q)
+    return tuple(out)
 
 
 def new_rgba(shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
@@ -397,7 +415,10 @@ def new_rgba(shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
 
 def finish(img: Image, rgb: np.ndarray, surface: np.ndarray, *, background: Sequence[float] | None = None,
            buffer: np.ndarray | None = None, rgb_done: bool = False) -> Image:
-    """Write ``rgb`` on surface pixels; elsewhere the input beauty (or ``background`` RGBA) shows; A = 1 on surfaces.
+    """Write ``rgb`` on surface pixels; elsewhere the input beauty (or ``background`` RGBA) shows.
+
+    A = 1 on surfaces; where the beauty has a real alpha (:func:`coverage`), A is that alpha and the
+    surface colour is premultiplied by it, so the look keeps the render's soft visible edge.
 
     ``rgb`` is ``(H, W, 3)``; pass the planar ``buffer`` it views (from
     :func:`new_rgba`) to composite in place (``rgb_done``: the background
@@ -486,7 +507,7 @@ def _cel_needs(p: Mapping[str, Any]) -> list[str]:
 
 @node(
     "CelShade",
-    inputs=[Input("image", needs=_cel_needs, optional_needs=("normal", "beauty", "albedo", "depth", "shadow"),
+    inputs=[Input("image", needs=_cel_needs, optional_needs=("normal", "beauty", "albedo", "depth", "shadow", CAMERA),
                   doc="AOVs: normals (and albedo, depth, shadow mattes), or a beauty for luminance bands.")],
     params=[
         *light_params(NORMALS_SPACE_DOC),
@@ -611,7 +632,7 @@ def _decaudin_needs(p: Mapping[str, Any]) -> list[str]:
 
 @node(
     "Decaudin",
-    inputs=[Input("image", needs=_decaudin_needs, optional_needs=("normal", "id", "albedo", "beauty", "depth", "shadow"),
+    inputs=[Input("image", needs=_decaudin_needs, optional_needs=("normal", "id", "albedo", "beauty", "depth", "shadow", CAMERA),
                   doc="AOVs: ids or albedo, normals, shadow mattes (shadow.<light>).")],
     params=[
         Param.choice("color_source", "auto", ["auto", "ids", "albedo", "beauty", "color"],
@@ -711,7 +732,7 @@ def _spec_needs(p: Mapping[str, Any]) -> list[str]:
 
 @node(
     "SpecularRamp",
-    inputs=[Input("image", needs=_spec_needs, optional_needs=("albedo", "beauty", "depth", "id", "shadow"),
+    inputs=[Input("image", needs=_spec_needs, optional_needs=("albedo", "beauty", "depth", "id", "shadow", CAMERA),
                   doc="AOVs: normals (camera from the header for per-pixel view vectors), depth and ids for the "
                   "constant-view approximation.")],
     params=[

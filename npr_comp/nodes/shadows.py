@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import ChannelError, ParamError
 from ..image import Image
 from ..ops import shadows as ops
-from ..registry import Context, Input, Param, node
+from ..registry import CAMERA, Context, Input, Param, node
 from ._common import get_depth, get_ids, get_normals, get_rgba, lights_of, with_matte, with_rgba
 from .shading import light_params, resolve_light, shadow_channel
 
@@ -161,7 +161,7 @@ def _apply_produces(p: Mapping[str, Any]) -> list[str]:
 
 @node(
     "ApplyShadow",
-    inputs=[Input("image", needs=_apply_needs, optional_needs=("depth",),
+    inputs=[Input("image", needs=_apply_needs, optional_needs=("depth", CAMERA),
                   doc="Image with the light's shadowing function S and its direct-light layer (or normals + albedo).")],
     params=[
         Param.str("light", "", doc="Light: picks shadow.<light> and, in direct mode, the header light; empty: the first."),

@@ -15,7 +15,7 @@ from ..ops import shading as sh
 from ..ops import styles as ops
 from ..ops.edges import draw_lines
 from ..ops.ramps import RAMP_FILTERS, band_ramp, filtered_ramp, sample_ramp
-from ..registry import Context, Input, Param, node
+from ..registry import CAMERA, Context, Input, Param, node
 from ._common import foreground_ids as fg_ids_of, get_ids, get_rgba, with_rgba
 from .shading import (
     NORMALS_SPACE_DOC,
@@ -76,7 +76,7 @@ def _rotate_light(image: Image, lv: np.ndarray, degrees: float) -> np.ndarray:
 # ---------------------------------------------------------------------------
 @node(
     "Spawn",
-    inputs=[Input("image", needs=("normal",), optional_needs=("albedo", "beauty", "depth", "shadow"),
+    inputs=[Input("image", needs=("normal",), optional_needs=("albedo", "beauty", "depth", "shadow", CAMERA),
                   doc="AOVs: normals (and albedo, depth, shadow mattes).")],
     params=[
         *light_params(NORMALS_SPACE_DOC),
@@ -135,7 +135,7 @@ def spawn(ctx: Context, image: Image, *, light_direction: list[float], light_spa
 # ---------------------------------------------------------------------------
 @node(
     "Hellboy",
-    inputs=[Input("image", needs=("normal",), optional_needs=("depth", "shadow"),
+    inputs=[Input("image", needs=("normal",), optional_needs=("depth", "shadow", CAMERA),
                   doc="AOVs: normals (and depth, shadow mattes).")],
     params=[
         *light_params(NORMALS_SPACE_DOC),
@@ -191,7 +191,7 @@ def _sin_needs(p: Mapping[str, Any]) -> list[str]:
 
 @node(
     "SinCity",
-    inputs=[Input("image", needs=_sin_needs, optional_needs=("normal", "depth", "shadow", "albedo", "beauty"),
+    inputs=[Input("image", needs=_sin_needs, optional_needs=("normal", "depth", "shadow", "albedo", "beauty", CAMERA),
                   doc="AOVs: ids (foreground/background), normals for the shaded modes, shadow mattes.")],
     params=[
         Param.choice("mode", "foreground_shaded", list(ops.SIN_CITY_MODES),

@@ -32,9 +32,11 @@ import numpy as np
 from ..camera import _mode, _ndc_centres
 from ..errors import InputError, ParamError
 from ..image import Camera
+from .alpha import COVERED
 from .ramps import for_rows
 
-__all__ = ["DEFAULT_YFOV", "normals_from_depth", "regions_from_depth", "smooth_depth"]
+__all__ = ["DEFAULT_YFOV", "LightFit", "normals_from_depth", "regions_from_depth", "smooth_depth", "fit_directional_light",
+           "shadow_from_shading"]
 
 #: Vertical field of view (radians) assumed by :func:`normals_from_depth` when neither the
 #: camera nor the caller gives one: 40 degrees, about a 35 mm lens on a 24 mm high frame
@@ -60,7 +62,8 @@ def _depth_plane(depth: Any, name: str = "depth") -> np.ndarray:
         raise ParamError(f"{name} must be at least 1x1, got shape {z.shape}")
     if z.dtype.kind not in "fiub":
         raise ParamError(f"{name} must be numeric, got dtype {z.dtype}")
-    return z.astype(np.float32, copy=False)
+    with np.errstate(over="ignore"):  # float64 beyond float32's range becomes inf: background, as documented
+        return z.astype(np.float32, copy=False)
 
 
 def _is_number(v: Any) -> bool:
@@ -469,7 +472,7 @@ def regions_from_depth(
 
     fg = np.ones(shape, bool) if z is None else _surface(z)
     if a is not None:
-        fg &= a >= 0.5
+        fg &= a >= COVERED
     if not fg.any():
         return np.zeros(shape, np.float32)
 
@@ -619,19 +622,182 @@ def smooth_depth(depth: Any, sigma: float, *, threshold: float = 0.05) -> np.nda
     out = np.where(surf, z, np.float32(np.inf)).astype(np.float32)
     if sigma == 0 or not surf.any():
         return out
+    from scipy import ndimage
+
     lab = regions_from_depth(np.where(surf, z, np.float32(np.inf)), threshold=threshold, min_pixels=1)
     lab = lab.astype(np.int32)
     zs = np.where(surf, z, 0).astype(np.float64)
     pad = int(math.ceil(3 * sigma))
-    for i in range(1, int(lab.max()) + 1):
-        rows, cols = np.nonzero(lab == i)
-        if rows.size == 0:
+    h, w = z.shape
+    for i, box in enumerate(ndimage.find_objects(lab), start=1):  # one pass for every region's bounding box
+        if box is None:
             continue
-        r0, r1 = max(rows.min() - pad, 0), min(rows.max() + pad + 1, z.shape[0])
-        c0, c1 = max(cols.min() - pad, 0), min(cols.max() + pad + 1, z.shape[1])
+        r0, r1 = max(box[0].start - pad, 0), min(box[0].stop + pad, h)
+        c0, c1 = max(box[1].start - pad, 0), min(box[1].stop + pad, w)
         m = (lab[r0:r1, c0:c1] == i).astype(np.float64)
         num = cv2.GaussianBlur(zs[r0:r1, c0:c1] * m, (0, 0), sigma, borderType=cv2.BORDER_CONSTANT)
         den = cv2.GaussianBlur(m, (0, 0), sigma, borderType=cv2.BORDER_CONSTANT)
         sel = m > 0
         out[r0:r1, c0:c1][sel] = (num[sel] / den[sel]).astype(np.float32)
+    return out
+
+
+@dataclass(frozen=True)
+class LightFit:
+    """A directional light fitted to a render's diffuse shading (:func:`fit_directional_light`).
+
+    Attributes
+    ----------
+    direction : ndarray
+        ``(3,)`` unit vector towards the light, in the normals' space.
+    ambient, gain : float
+        The fit ``shading ≈ ambient + gain · max(N·L, 0)`` on lit pixels.
+    rms : float
+        Robust spread (1.4826 · MAD) of the inliers' residuals, in shading units.
+    inliers : float
+        Share of the usable pixels the fit explains (lit and within 3 spreads).
+    """
+
+    direction: np.ndarray
+    ambient: float
+    gain: float
+    rms: float
+    inliers: float
+
+
+def _shading_samples(beauty: np.ndarray, albedo: np.ndarray, normals: np.ndarray,
+                     valid: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Diffuse shading ``beauty / albedo`` and unit normals where both are trustworthy, and that mask."""
+    b = np.asarray(beauty, np.float32)
+    a = np.asarray(albedo, np.float32)
+    n = np.asarray(normals, np.float32)
+    if b.shape != a.shape or n.shape != b.shape + (3,):
+        raise ParamError(f"beauty {b.shape}, albedo {a.shape} and normals {n.shape} must be (H, W), (H, W), (H, W, 3)")
+    with np.errstate(invalid="ignore", over="ignore"):
+        length = np.sqrt((n.astype(np.float64) ** 2).sum(-1))
+        ok = (a > 0.05) & np.isfinite(b) & (b >= 0) & (np.abs(length - 1) < 0.01)  # filtered silhouettes: |N| < 1
+    if valid is not None:
+        ok &= np.asarray(valid, bool)
+    shade = (b[ok] / a[ok]).astype(np.float64)
+    return shade, n[ok].astype(np.float64) / length[ok][:, None], ok
+
+
+def fit_directional_light(beauty: np.ndarray, albedo: np.ndarray, normals: np.ndarray, *,
+                          valid: np.ndarray | None = None, iterations: int = 8) -> LightFit | None:
+    """The directional light that explains a render's diffuse shading, or None.
+
+    Not from the seed: the cel, comic and stylized-shadow looks of seed §3.2
+    and §4.3 need the light's direction, which renders seldom store. Under
+    one directional light and a constant ambient, the diffuse shading
+    ``s = luminance(beauty) / luminance(albedo)`` of a Lambertian surface is
+    ``ambient + gain · max(N·L, 0) · visibility``; lit pixels (visibility 1,
+    ``N·L > 0``) make that linear in ``(ambient, gain · L)``. Least squares on
+    the brighter 70 % of the pixels, then repeatedly on the inliers (facing
+    the fitted light, within 3 robust spreads), leave out the shadows,
+    specular highlights and back faces.
+
+    Parameters
+    ----------
+    beauty, albedo : ndarray
+        ``(H, W)`` luminance of the beauty and of the diffuse colour (linear).
+    normals : ndarray
+        ``(H, W, 3)`` unit normals, any space (the direction comes out in it).
+    valid : ndarray of bool, optional
+        ``(H, W)`` surface pixels to use (e.g. finite depth).
+    iterations : int
+        Refits on the inliers.
+
+    Returns
+    -------
+    LightFit or None
+        None when fewer than 100 pixels are usable, the fit has no positive
+        gain, or it explains under a quarter of them.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> n = rng.normal(size=(40, 40, 3)); n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    >>> light = np.array([0.48, 0.6, 0.64])
+    >>> s = 0.2 + 0.9 * np.maximum(n @ light, 0)
+    >>> fit = fit_directional_light(s, np.ones((40, 40)), n)
+    >>> fit.direction.round(3).tolist(), round(fit.ambient, 3), round(fit.gain, 3)
+    ([0.48, 0.6, 0.64], 0.2, 0.9)
+    """
+    shade, n, _ = _shading_samples(beauty, albedo, normals, valid)
+    if shade.size < 100:
+        return None
+    sel = shade > np.percentile(shade, 30)
+    ambient = gain = spread = 0.0
+    direction = np.zeros(3)
+    for _ in range(max(1, iterations)):
+        if np.count_nonzero(sel) < 50:
+            return None
+        x = np.column_stack([np.ones(np.count_nonzero(sel)), n[sel]])
+        coef, *_ = np.linalg.lstsq(x, shade[sel], rcond=None)
+        gain = float(np.linalg.norm(coef[1:]))
+        if not gain > 1e-6:
+            return None
+        ambient, direction = float(coef[0]), coef[1:] / gain
+        cos = n @ direction
+        residual = shade - (ambient + gain * np.maximum(cos, 0.0))
+        spread = float(1.4826 * np.median(np.abs(residual[sel])))
+        sel = (cos > 0.15) & (np.abs(residual) < 3 * max(spread, 1e-6))
+    share = float(np.count_nonzero(sel)) / shade.size
+    if share < 0.25:
+        return None
+    return LightFit(direction.astype(np.float64), ambient, gain, spread, share)
+
+
+def shadow_from_shading(beauty: np.ndarray, albedo: np.ndarray, normals: np.ndarray, light: LightFit, *,
+                        valid: np.ndarray | None = None, denoise: bool = True) -> np.ndarray:
+    """A shadow matte (1 lit, 0 in shadow or facing away) from a render's diffuse shading and its light.
+
+    Not from the seed: the matte of seed §4.3.3 (DeCoro's stylized shadows)
+    for renders without a shadow pass: ``(s - ambient) / (gain · N·L)`` with
+    ``s = beauty / albedo`` and the :func:`fit_directional_light` fit, clipped
+    to [0, 1]; 0 where ``N·L <= 0.05`` (the terminator and back faces, in
+    the light's shadow too) or the albedo is too dark to tell (< 0.02).
+
+    Parameters
+    ----------
+    beauty, albedo : ndarray
+        ``(H, W)`` luminances (linear).
+    normals : ndarray
+        ``(H, W, 3)`` unit normals in the light's space.
+    light : LightFit
+        The fitted light.
+    valid : ndarray of bool, optional
+        Surface pixels; others are 0.
+    denoise : bool
+        A 5x5 median on the matte (images at least 5 px on each side):
+        path-traced shading with few samples scatters dark specks over lit
+        faces, which stylization would inflate into blobs.
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` float32 visibility in [0, 1], never NaN.
+
+    Examples
+    --------
+    >>> n = np.zeros((1, 3, 3)); n[..., 2] = 1
+    >>> fit = LightFit(np.array([0.0, 0.0, 1.0]), 0.2, 0.8, 0.0, 1.0)
+    >>> shadow_from_shading(np.array([[1.0, 0.2, 0.6]]), np.ones((1, 3)), n, fit, denoise=False).round(4).tolist()
+    [[1.0, 0.0, 0.5]]
+    """
+    b = np.asarray(beauty, np.float32)
+    a = np.asarray(albedo, np.float32)
+    n = np.asarray(normals, np.float32)
+    cos = n @ np.asarray(light.direction, np.float32)
+    usable = (cos > 0.05) & (a > 0.02) & np.isfinite(b)
+    if valid is not None:
+        usable &= np.asarray(valid, bool)
+    out = np.zeros(b.shape, np.float32)
+    s = b[usable] / a[usable]
+    out[usable] = np.clip((s - np.float32(light.ambient)) / (np.float32(light.gain) * cos[usable]), 0.0, 1.0)
+    if denoise and min(out.shape) >= 5:
+        # a path tracer's few samples scatter dark specks over lit faces: a 5x5 median keeps shadow edges, drops specks
+        out = cv2.medianBlur(out, 5)
+        if valid is not None:
+            out[~np.asarray(valid, bool)] = 0.0
     return out

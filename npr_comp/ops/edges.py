@@ -69,6 +69,7 @@ import cv2
 import numpy as np
 
 from ..errors import ParamError
+from .alpha import COVERED, OPAQUE
 from .depth import canonical_depth, parse_depth_background
 
 __all__ = [
@@ -1723,15 +1724,16 @@ OUTLINE_LINES = ("all", "outer", "inner")
 #: Where :func:`outline`'s silhouettes against the background come from: ``auto`` (the alpha when it has
 #: real coverage, some pixels below 0.999; else the depth/id AOVs), ``alpha``, ``depth``.
 OUTLINE_SILHOUETTES = ("auto", "alpha", "depth")
-_PARTIAL_ALPHA = 0.999  # an alpha with a pixel below this has real coverage (not an opaque film)
 
 
 def _coverage8(alpha: np.ndarray | None, source: str) -> np.ndarray | None:
-    """0/255 uint8 mask of ``alpha > 0.5`` when the silhouettes follow the alpha (``source``), else None.
+    """0/255 uint8 mask of ``alpha >= COVERED`` (0.5) when the silhouettes follow the alpha (``source``), else None.
 
     ``auto``: only for an alpha with real coverage (a finite pixel below
-    :data:`_PARTIAL_ALPHA`); an opaque film's alpha (all 1) changes nothing.
-    NaN alpha is not covered.
+    :data:`~npr_comp.ops.alpha.OPAQUE`); an opaque film's alpha (all 1)
+    changes nothing. NaN alpha is not covered. The threshold is the reader's
+    (:mod:`npr_comp.ops.alpha`), so the silhouette lands where depth and
+    object regions end.
     """
     if alpha is None or source == "depth":
         return None
@@ -1739,10 +1741,10 @@ def _coverage8(alpha: np.ndarray | None, source: str) -> np.ndarray | None:
     if a.dtype != np.float32:
         a = a.astype(np.float32)
     if source == "auto":
-        partial = _cmp(a, _PARTIAL_ALPHA, cv2.CMP_LT)
+        partial = _cmp(a, OPAQUE, cv2.CMP_LT)
         if not (cv2.hasNonZero(partial) if partial.size > _TINY else partial.any()):
             return None
-    return _cmp(a, 0.5, cv2.CMP_GT)
+    return _cmp(a, COVERED, cv2.CMP_GE)
 
 
 def _alpha_silhouettes(outer: np.ndarray, inner: np.ndarray, vn: np.ndarray | None, cov8: np.ndarray,
@@ -1750,7 +1752,7 @@ def _alpha_silhouettes(outer: np.ndarray, inner: np.ndarray, vn: np.ndarray | No
     """Silhouettes on the alpha's visible edge: the 0/255 masks and V·N band of :func:`_detect_lines8`, redone.
 
     Outer lines become the coverage's own boundary (the covered pixels of
-    ``cov8``, ``alpha > 0.5``, with an uncovered 4-neighbour: the inner side
+    ``cov8``, ``alpha >= 0.5``, with an uncovered 4-neighbour: the inner side
     of the alpha's 0.5 iso-contour, the anti-aliased visible edge), plus the
     depth steps and id boundaries between surfaces inside it; the depth
     AOV's own silhouettes against its background (which can reach beyond

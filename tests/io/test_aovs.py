@@ -73,11 +73,11 @@ def test_reads_only_requested_roles_and_channels(tmp_path, monkeypatch):
     seen = []
     real = aovs_mod.read_exr
     monkeypatch.setattr(aovs_mod, "read_exr", lambda *a, **k: seen.append(list(k["channels"])) or real(*a, **k))
-    img = read_aovs(p, roles=["depth", "normal", "position"], channels=["extra"], depth_coverage=False)
+    img = read_aovs(p, roles=["depth", "normal", "position"], channels=["extra"])
     assert seen == [["Z", "N.X", "N.Y", "N.Z", "extra"]]
     assert img.names == ("Z", "N.X", "N.Y", "N.Z", "extra")
-    seen.clear()  # with depth_coverage (the default) the beauty's alpha is read beside depth, and not returned
-    img = read_aovs(p, roles=["depth", "normal", "position"], channels=["extra"])
+    seen.clear()  # with depth_coverage (the Read node's) the beauty's alpha is read beside depth, not returned
+    img = read_aovs(p, roles=["depth", "normal", "position"], channels=["extra"], depth_coverage=True)
     assert seen == [["Z", "N.X", "N.Y", "N.Z", "extra", "A"]]
     assert img.names == ("Z", "N.X", "N.Y", "N.Z", "extra")
     assert dict(img.meta.roles) == {"depth": ("Z",), "normal": ("N.X", "N.Y", "N.Z")}

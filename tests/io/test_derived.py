@@ -15,7 +15,7 @@ from npr_comp.evaluate import Evaluator, make_plan
 from npr_comp.graph import Graph
 from npr_comp.io.aovs import describe, read_aovs
 from npr_comp.io.derived import ID_CHANNEL, NORMAL_CHANNELS
-from npr_comp.io.exr import write_exr
+from npr_comp.io.exr import read_exr, write_exr
 from npr_comp.testing import sphere_scene
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -121,15 +121,29 @@ def test_depth_beyond_a_real_alpha_is_background(tmp_path):
     alpha = np.clip(14.5 - d, 0, 1).astype(np.float32)  # a soft disk of radius ~14
     z = np.where(d < 22, 5.0, 0.0).astype(np.float32)  # depth padded 8 px beyond it, background 0
     write_exr(tmp_path / "c.exr", {"R": alpha, "G": alpha, "B": alpha, "A": alpha, "Z": z}, pixel_type="float")
-    img = read_aovs(tmp_path / "c.exr", roles=["depth"])
+    img = read_aovs(tmp_path / "c.exr", roles=["depth"], depth_coverage=True)
     assert img.names == ("Z",)  # the alpha was read for the mask, not returned
     assert ((img["Z"] > 0) == (alpha >= 0.5)).all() and (img["Z"][alpha < 0.5] == 0).all()  # the file's 0
     assert img.meta.derived["depth"].startswith("masked by the beauty's alpha")
-    kept = read_aovs(tmp_path / "c.exr", roles=["depth"], depth_coverage=False)
+    kept = read_aovs(tmp_path / "c.exr", roles=["depth"])  # the library reads as stored by default
     assert np.array_equal(kept["Z"], z) and "depth" not in kept.meta.derived
     opaque = tmp_path / "o.exr"
     write_exr(opaque, {"R": alpha, "G": alpha, "B": alpha, "A": np.ones_like(alpha), "Z": z}, pixel_type="float")
-    assert np.array_equal(read_aovs(opaque, roles=["depth"])["Z"], z)  # an opaque film: nothing to mask
+    assert np.array_equal(read_aovs(opaque, roles=["depth"], depth_coverage=True)["Z"], z)  # opaque: nothing to mask
+    # the Read node masks for looks, not for a passthrough of every channel (Read -> Write all)
+    from npr_comp.graph import Graph as G
+
+    def graph(source: str, channels: list[str]) -> G:
+        nodes = {"r": {"op": "Read", "params": {"file": str(tmp_path / "c.exr")}},
+                 "o": {"op": "DepthEdges", "inputs": {"aovs": "r"}},
+                 "w": {"op": "Write", "inputs": {"image": source},
+                       "params": {"file": str(tmp_path / "w.exr"), "channels": channels, "pixel_type": "float"}}}
+        return G.from_dict({"version": 1, "nodes": nodes, "outputs": {"m": "w"}})
+
+    Evaluator(graph("o", ["edges.depth"])).evaluate()  # DepthEdges interprets the depth: masked first
+    e = read_exr(tmp_path / "w.exr")["edges.depth"] > 0.5
+    assert e.any() and np.abs(d[e] - 14).max() < 1.5  # the edge is on the visible edge (radius ~14), not at 22
+    Evaluator(graph("r", ["all"])).evaluate()  # a passthrough of every channel    assert np.array_equal(read_aovs(tmp_path / "w.exr", roles=["depth"])["Z"], z)  # written as stored
 
 
 def test_the_plan_tells_required_from_optional_needs():
@@ -154,3 +168,27 @@ def test_info_and_the_run_log_name_what_was_derived(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 0 and "derived what the file lacks: normal from depth" in err, err
     assert err.count("derived what the file lacks") == 1
+
+
+def test_shadow_matte_from_the_shading_matches_cycles_shadow_pass(tmp_path):
+    """The Blender fixture has Cycles' own Shadow pass: hide it, derive the matte from beauty / albedo under the
+    fitted sun, and compare (the README gives the sun: towards (-0.709, -0.497, 0.5), world space)."""
+    src = str(BLENDER).replace("####", "0001")
+    full = read_aovs(src)
+    keep = {c: full[c] for c in full.names if ".Shadow." not in c}
+    write_exr(tmp_path / "s.0001.exr", keep, pixel_type="float")
+    img = read_aovs(tmp_path / "s.0001.exr", roles=["shadow", "normal"], derive=["shadow", "camera"])
+    assert img.meta.roles["shadow"] == ("shadow.derived",) and "fitted to the shading" in img.meta.derived["shadow"]
+    import json
+
+    light = json.loads(img.meta.attributes["npr:lights"])[0]
+    sun = np.array([-0.709, -0.497, 0.5]) / np.linalg.norm([-0.709, -0.497, 0.5])
+    assert light["name"] == "derived" and np.degrees(np.arccos(np.dot(light["direction_world"], sun))) < 5
+    truth = full["ViewLayer.Shadow.R"]
+    n = full.role_stack("normal", 3)
+    lit_side = (n @ sun > 0.15) & (full["ViewLayer.IndexOB.X"] > 0)
+    agree = ((img["shadow.derived"] > 0.5) == (truth > 0.5))[lit_side].mean()
+    assert agree > 0.95, agree
+    # a render with its own shadow pass keeps it (never derived over it)
+    own = read_aovs(src, roles=["shadow"], derive=["shadow"])
+    assert own.meta.roles["shadow"] == ("ViewLayer.Shadow.R",) and "shadow" not in own.meta.derived
