@@ -67,6 +67,8 @@ __all__ = [
     "view_vectors",
     "camera_positions",
     "world_to_camera_normals",
+    "projection_mode",
+    "ndc_centres",
 ]
 
 PROJECTIONS = ("perspective", "orthographic")
@@ -428,8 +430,14 @@ def _shape(shape: Sequence[int]) -> tuple[int, int]:
     return h, w
 
 
-def _ndc_centres(h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
-    """NDC u of every column centre and v of every row centre."""
+def ndc_centres(h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
+    """NDC ``u`` of every column centre ``(W,)`` and ``v`` of every row centre ``(H,)`` (float64).
+
+    Examples
+    --------
+    >>> [a.tolist() for a in ndc_centres(2, 4)]
+    [[0.125, 0.375, 0.625, 0.875], [0.25, 0.75]]
+    """
     return (np.arange(w) + 0.5) / w, (np.arange(h) + 0.5) / h
 
 
@@ -458,8 +466,20 @@ def _is_gl_style(proj: np.ndarray) -> bool:
     return bool(np.hypot(pp[0], pp[1]) < np.hypot(pp[0] - 0.5, pp[1] - 0.5))
 
 
-def _mode(camera: Camera | None, yfov: float | None) -> tuple[str, Any]:
-    """('ndc', matrix) | ('fov', radians) | ('ortho', None)."""
+def projection_mode(camera: Camera | None, yfov: float | None) -> tuple[str, Any]:
+    """How pixels map to rays: ``("ndc", camera-to-NDC matrix)``, ``("fov", yfov radians)`` or
+    ``("ortho", camera-to-NDC matrix or None)``, from the camera, else ``yfov``, else orthographic.
+
+    Raises
+    ------
+    ParamError
+        A field of view outside (0, pi).
+
+    Examples
+    --------
+    >>> projection_mode(None, 0.5), projection_mode(None, None)
+    (('fov', 0.5), ('ortho', None))
+    """
     if camera is not None and camera.projection == "orthographic":
         return "ortho", _camera_to_ndc(camera)
     proj = _camera_to_ndc(camera)
@@ -513,12 +533,12 @@ def pixel_rays(
     [0.0, 0.0, -1.0]
     """
     h, w = _shape(shape)
-    mode, arg = _mode(camera, yfov)
+    mode, arg = projection_mode(camera, yfov)
     if mode == "ortho":
         out = np.zeros((h, w, 3), dtype=np.float32)
         out[..., 2] = -1.0
         return out
-    u, v = _ndc_centres(h, w)
+    u, v = ndc_centres(h, w)
     if mode == "fov":
         t = math.tan(arg / 2)
         aspect = w * float(pixel_aspect) / h
@@ -632,11 +652,11 @@ def camera_positions(
     if z.ndim != 2:
         raise ParamError(f"depth must be (H, W), got shape {z.shape}")
     h, w = z.shape
-    mode, arg = _mode(camera, yfov)
+    mode, arg = projection_mode(camera, yfov)
     out = np.empty((h, w, 3), dtype=np.float64)
     zc = -z
     if arg is not None and mode in ("ndc", "ortho"):
-        u, v = _ndc_centres(h, w)
+        u, v = ndc_centres(h, w)
         a = arg[0] - np.multiply.outer(u, arg[3])  # (W, 4)
         b = arg[1] - np.multiply.outer(v, arg[3])  # (H, 4)
         a0, a1, a2, a3 = (a[None, :, k] for k in range(4))

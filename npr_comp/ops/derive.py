@@ -29,7 +29,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from ..camera import _mode, _ndc_centres
+from ..camera import ndc_centres, projection_mode
 from ..errors import InputError, ParamError
 from ..image import Camera
 from .alpha import COVERED
@@ -85,8 +85,8 @@ def _position_coefficients(
     cameras, ``(H, W)`` for a camera-to-NDC matrix that mixes x and y. A
     term that is identically 0 is None.
     """
-    mode, arg = _mode(camera, yfov)
-    u, v = _ndc_centres(h, w)
+    mode, arg = projection_mode(camera, yfov)
+    u, v = ndc_centres(h, w)
     if mode == "fov":
         t = math.tan(arg / 2)
         ax = ((2 * u - 1) * t * (w * pixel_aspect / h))[None, :]
