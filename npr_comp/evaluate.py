@@ -42,7 +42,7 @@ from . import registry as reg
 from .errors import GraphError, NodeError, NprError
 from .graph import Graph, _ref_node
 from .image import ROLES, Image
-from .parallel import main_not_reimported, process_context, tune_allocator
+from .parallel import WorkerPool, process_context, tune_allocator
 
 __all__ = ["Plan", "NodeEvent", "Evaluator", "RunReport", "run_frames", "evaluate"]
 
@@ -551,36 +551,27 @@ def run_frames(
                 on_frame(f, i + 1, total)
         report.op_seconds = timer.op_seconds
     else:
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-
         threads = max(1, cpus // jobs)
-        ctx = process_context()
         src = str(graph.source) if graph.source else None
         init = (graph.to_dict(), src, outs, threads, logging.getLogger("npr_comp").level)
         done = 0
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_worker_init, initargs=init) as pool:
-            with main_not_reimported():  # workers start here; they need only npr_comp, not the caller's script
-                futs = [pool.submit(_worker_frame, f) for f in frames]
-            try:
-                for fut in as_completed(futs):
-                    f, err, secs = fut.result()
-                    for k, v in secs.items():
-                        report.op_seconds[k] = report.op_seconds.get(k, 0.0) + v
-                    done += 1
-                    if err is None:
-                        report.frames.append(f)
-                    elif skip_bad_frames:
-                        report.skipped.append((f, err))
-                    else:
-                        for other in futs:
-                            other.cancel()
-                        raise _FrameError(err)
-                    if on_frame:
-                        on_frame(f, done, total)
-            except BaseException:
-                for other in futs:
-                    other.cancel()
-                raise
+        # Workers die with this process (kill -9 included), ignore Ctrl-C (this process handles
+        # it), and are stopped (SIGTERM, then SIGKILL) and reaped when the block is left on an
+        # error or an interrupt: see parallel.WorkerPool.
+        with WorkerPool(min(jobs, total), _worker_frame, initializer=_worker_init, initargs=init,
+                        context=process_context()) as pool:
+            for f, err, secs in pool.imap_unordered(frames):
+                for k, v in secs.items():
+                    report.op_seconds[k] = report.op_seconds.get(k, 0.0) + v
+                done += 1
+                if err is None:
+                    report.frames.append(f)
+                elif skip_bad_frames:
+                    report.skipped.append((f, err))
+                else:
+                    raise _FrameError(err)
+                if on_frame:
+                    on_frame(f, done, total)
         report.skipped.sort(key=lambda x: (x[0] is None, x[0]))
     report.seconds = time.perf_counter() - t0
     return report

@@ -36,7 +36,7 @@ import networkx as nx
 from . import registry as reg
 from .errors import GraphError, ParamError
 from .io.atomic import atomic_write
-from .io.jsonfile import read_json
+from .io.jsonfile import MAX_DEPTH, json_depth, json_path, read_json
 
 __all__ = ["NodeSpec", "Graph", "load_graph", "schema", "FORMAT_VERSION", "DEFAULT_REFERENCE_HEIGHT"]
 
@@ -149,6 +149,9 @@ class Graph:
             Listing every problem, each with its JSON path.
         """
         src = Path(source) if source is not None else None
+        if json_depth(doc) > MAX_DEPTH:  # before the schema and the deep copies, which recurse
+            raise GraphError(f"(document): nested deeper than {MAX_DEPTH} levels of arrays and objects",
+                             str(src) if src else None)
         problems = structural_problems(doc)
         if problems:
             raise GraphError(problems, str(src) if src else None)
@@ -273,16 +276,22 @@ class Graph:
                 hint = f" (did you mean '{near[0]}'?)" if near else ""
                 problems.append(f"{where}.op: unknown op '{spec.op}'{hint}")
                 continue
+            given: dict[str, Any] = {}
+            knobs_ok = True
             for k, v in spec.params.items():
                 try:
                     nt.param(k)
                 except KeyError:
                     problems.append(nt.unknown_param_message(k, f"{where}.params."))
+                    knobs_ok = False
                     continue
                 try:
-                    nt.param(k).check(v, f"{where}.params.{k}")
+                    given[k] = nt.param(k).check(v, f"{where}.params.{k}")
                 except ParamError as e:
                     problems.append(str(e))
+                    knobs_ok = False
+            if knobs_ok:  # the node's cross-knob checks, on the knobs as the render will resolve them
+                problems += nt.check_params({**nt.resolved_defaults(), **given}, f"{where}.params.")
             sized = nt.pixel_params
             for i, k in enumerate(spec.absolute_pixels):
                 if k not in sized:
@@ -349,7 +358,7 @@ def structural_problems(doc: Any) -> list[str]:
     validator = jsonschema.Draft202012Validator(schema())
     problems = []
     for err in sorted(validator.iter_errors(doc), key=lambda e: list(map(str, e.absolute_path))):
-        path = ".".join(str(p) for p in err.absolute_path) or "(document)"
+        path = json_path(err.absolute_path)
         msg = err.message
         if err.validator == "additionalProperties" and isinstance(err.instance, dict):
             msg = msg.replace("Additional properties are not allowed", "unknown key")

@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import multiprocessing.context  # noqa: F401 (annotation)
+import os
+import signal
 import sys
+import threading
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -58,8 +62,6 @@ def tune_allocator() -> bool:
     global _tuned
     if _tuned:
         return True
-    import os
-
     if os.environ.get("NPR_COMP_NO_MALLOPT") or not sys.platform.startswith("linux"):
         return False
     try:
@@ -100,7 +102,518 @@ def process_context() -> "multiprocessing.context.BaseContext":
     True
     """
     import multiprocessing
-    import os
 
     forced = os.environ.get("NPR_COMP_START_METHOD")
     return multiprocessing.get_context(forced or "spawn")
+
+
+# --------------------------------------------------------------------------------------------
+# Worker processes that die with their parent and leave nothing behind
+# --------------------------------------------------------------------------------------------
+#
+# ``concurrent.futures.ProcessPoolExecutor`` was not enough here: its workers share
+# queues (each one holds the write end of the others' task pipe), so when the parent is
+# killed (``kill -9``, the OOM killer) they never see end-of-file and live on as orphans;
+# Ctrl-C reaches every process of the terminal's group, so workers printed their own
+# ``KeyboardInterrupt`` tracebacks and died, which broke the pool and made its manager
+# thread raise ``InvalidStateError`` on futures the parent had just cancelled; and its
+# shutdown waits for running frames instead of stopping them. :class:`WorkerPool` is a
+# small pool with one pipe per worker and no helper threads in the parent:
+#
+# * workers ignore SIGINT from their first instruction (SIGINT is blocked while they are
+#   started, so they inherit it blocked, then they ignore it): the parent alone handles
+#   Ctrl-C, and stops them;
+# * each worker asks the kernel for SIGKILL when its parent dies (Linux
+#   ``prctl(PR_SET_PDEATHSIG)``), then checks ``os.getppid()`` against the parent's pid to
+#   close the race with a parent that died before that; a watchdog thread polls the parent
+#   too (the only guard on other systems);
+# * stopping workers is SIGTERM (a worker unwinds, so an ``atomic_write`` in progress
+#   removes its temporary file), then SIGKILL after a grace period, then ``waitpid``: no
+#   zombies, and the teardown itself cannot be cut short by a second Ctrl-C.
+
+try:  # a worker's death is reported the way ProcessPoolExecutor reported it
+    from concurrent.futures.process import BrokenProcessPool as _BrokenPool
+except ImportError:  # pragma: no cover
+    _BrokenPool = RuntimeError  # type: ignore[misc,assignment]
+
+__all__ += ["WorkerPool", "WorkerDied", "guard_worker", "interrupts_deferred", "stop_resource_tracker"]
+
+_PR_SET_PDEATHSIG = 1
+_STOP = None  # the message that asks a worker to exit
+
+
+class WorkerDied(_BrokenPool):
+    """A worker process exited or was killed while it had work (a crash, the OOM killer)."""
+
+
+class _RemoteTraceback(Exception):
+    def __init__(self, tb: str) -> None:
+        super().__init__(tb)
+        self.tb = tb
+
+    def __str__(self) -> str:
+        return self.tb
+
+
+def _in_main_thread() -> bool:
+    return threading.current_thread() is threading.main_thread()
+
+
+class _Held:
+    """What :func:`interrupts_deferred` yields: ``interrupted`` is set when a Ctrl-C came."""
+
+    interrupted = False
+
+
+@contextmanager
+def interrupts_deferred(*, reraise: bool = True) -> Iterator[_Held]:
+    """Run the body without ``KeyboardInterrupt``; a Ctrl-C during it takes effect when it ends.
+
+    For code that must not be cut in the middle: starting a process (a child forked but
+    not yet recorded would be lost), stopping and reaping workers. A SIGINT that arrives
+    meanwhile is recorded, and the previous handler is called with it once the body is done
+    (for Python's default handler: ``KeyboardInterrupt`` is raised there), unless
+    ``reraise`` is false (the caller reads ``held.interrupted``). Outside the main thread
+    (where Python does not deliver signals) this does nothing.
+    """
+    held = _Held()
+    if not _in_main_thread() or signal.getsignal(signal.SIGINT) is None:  # None: a handler set from C
+        yield held
+        return
+
+    def _record(signum: int, frame: object) -> None:
+        held.interrupted = True
+
+    previous = signal.signal(signal.SIGINT, _record)
+    try:
+        yield held
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if held.interrupted and reraise:
+            if callable(previous):
+                previous(signal.SIGINT, None)
+            elif previous == signal.SIG_DFL:
+                signal.raise_signal(signal.SIGINT)
+
+
+@contextmanager
+def _sigint_blocked() -> Iterator[None]:
+    """Block SIGINT in this thread, so that processes started meanwhile inherit it blocked."""
+    if not hasattr(signal, "pthread_sigmask"):  # pragma: no cover (Windows)
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        if signal.SIGINT not in old:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+# ---- inside a worker -------------------------------------------------------------------------
+
+class _Terminated(BaseException):
+    """Raised in a worker by the parent's SIGTERM, so the frame in progress unwinds."""
+
+
+_term_raises = [True]
+
+
+def _quiet() -> None:
+    """Send this process's stderr to /dev/null: a worker being stopped has nothing left to say.
+
+    What it would say is noise from the work it was cut off in: libpng's "No IDATs written
+    into file" for a PNG closed unwritten, an extension's import failing with a traceback.
+    """
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 2)
+        os.close(devnull)
+    except OSError:  # pragma: no cover
+        pass
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    _quiet()
+    if _term_raises[0]:
+        _term_raises[0] = False  # once: the unwinding itself must not be cut short
+        raise _Terminated
+    os._exit(128 + signum)
+
+
+def _set_parent_death_signal() -> bool:
+    """Ask Linux to SIGKILL this process when its parent dies; False where unavailable."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
+    except (OSError, AttributeError):  # pragma: no cover
+        return False
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # pragma: no cover
+        return True
+    try:  # a killed parent that nobody reaped yet is a zombie: dead all the same
+        with open(f"/proc/{pid}/stat", "rb") as f:
+            return f.read().rsplit(b")", 1)[1].split()[0] != b"Z"
+    except (OSError, IndexError):
+        return True
+
+
+def _watch_parent(owner: int, direct: bool, period: float) -> None:
+    while True:
+        time.sleep(period)
+        if (os.getppid() != owner) if direct else not _pid_alive(owner):
+            os._exit(1)
+
+
+def guard_worker(owner: int, *, direct: bool = True, period: float = 0.5) -> None:
+    """Make this (worker) process die with ``owner``, ignore Ctrl-C and unwind on SIGTERM.
+
+    Parameters
+    ----------
+    owner : int
+        The pid of the process that started this one (the pool's process).
+    direct : bool
+        Whether ``owner`` is this process's parent (``spawn``/``fork``); with
+        ``forkserver`` the parent is the fork server, so only the watchdog guards.
+    period : float
+        Seconds between the watchdog's looks at the parent.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # discards a Ctrl-C held while it started
+    signal.signal(signal.SIGTERM, _on_sigterm)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+    if direct:
+        _set_parent_death_signal()
+        if os.getppid() != owner:  # the parent died before the kernel could be told
+            os._exit(1)
+    elif not _pid_alive(owner):
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(owner, direct, period), name="npr-comp-parent-watch",
+                     daemon=True).start()
+
+
+def _resolve(ref: str):  # "package.module:qualname" -> the object
+    import importlib
+
+    mod, _, qual = ref.partition(":")
+    obj = importlib.import_module(mod)
+    for part in qual.split("."):
+        obj = getattr(obj, part)
+    return obj
+
+
+def _ref(fn) -> str:
+    mod, qual = getattr(fn, "__module__", None), getattr(fn, "__qualname__", "")
+    if not mod or "<" in qual or mod == "__main__":
+        raise ValueError(f"{fn!r}: worker functions must be importable module-level functions")
+    return f"{mod}:{qual}"
+
+
+def _error_message(e: BaseException) -> tuple[BaseException, str]:
+    import pickle
+    import traceback
+
+    tb = "".join(traceback.format_exception(type(e), e, e.__traceback__))
+    try:
+        pickle.loads(pickle.dumps(e))
+    except Exception:
+        e = RuntimeError(f"{type(e).__name__}: {e}")
+    return e, tb
+
+
+def _worker_main(conn, owner: int, direct: bool, init_ref: str | None, initargs: tuple, func_ref: str) -> None:
+    """A worker's life: guard, run the initializer once, then ``func(item)`` per item received."""
+    try:
+        guard_worker(owner, direct=direct)
+        try:  # imported only now, once guarded: an import of NumPy and co. takes a while
+            if init_ref is not None:
+                _resolve(init_ref)(*initargs)
+            func = _resolve(func_ref)
+        except Exception as e:
+            conn.send(("error", *_error_message(e)))
+            return
+        while True:
+            try:
+                item = conn.recv()
+            except (EOFError, OSError):
+                return
+            if item is _STOP:
+                return
+            try:
+                result = func(item)
+            except Exception as e:
+                conn.send(("error", *_error_message(e)))
+                return
+            conn.send(("ok", result))
+    except (_Terminated, BrokenPipeError, EOFError):
+        pass
+    finally:
+        _term_raises[0] = False  # from now on SIGTERM just ends the process
+
+
+# ---- in the parent ---------------------------------------------------------------------------
+
+class _Worker:
+    def __init__(self, proc, conn) -> None:
+        self.proc = proc
+        self.conn = conn
+        self.item: object = None
+        self.busy = False
+
+
+class WorkerPool:
+    """``jobs`` worker processes that run ``func(item)`` for the items of :meth:`imap_unordered`.
+
+    Each worker runs ``initializer(*initargs)`` once. Functions are named by module and
+    qualified name, and imported in the worker after it is guarded (see
+    :func:`guard_worker`): a worker dies with its parent, ignores Ctrl-C (the parent handles
+    it), and leaving the ``with`` block stops every worker and reaps it, with SIGTERM then
+    SIGKILL if leaving on an exception (a failed frame, ``KeyboardInterrupt``), else by
+    asking them to exit.
+
+    Parameters
+    ----------
+    jobs : int
+        Worker processes.
+    func : callable
+        A module-level function of one argument; its results must pickle.
+    initializer : callable, optional
+        A module-level function run once per worker.
+    initargs : tuple
+        Its arguments (they must pickle).
+    context : multiprocessing context, optional
+        Default :func:`process_context`.
+    grace : float
+        Seconds a worker has to exit after SIGTERM before SIGKILL.
+
+    Examples
+    --------
+    >>> with WorkerPool(2, abs) as pool:
+    ...     sorted(pool.imap_unordered([-3, 1, -2]))
+    [1, 2, 3]
+    """
+
+    def __init__(self, jobs: int, func, *, initializer=None, initargs: tuple = (), context=None,
+                 grace: float = 2.0) -> None:
+        self.jobs = max(1, int(jobs))
+        self._func_ref = _ref(func)
+        self._init_ref = _ref(initializer) if initializer is not None else None
+        self._initargs = tuple(initargs)
+        self._ctx = context if context is not None else process_context()
+        self.grace = grace
+        self.workers: list[_Worker] = []
+        self._started = False
+
+    # -- life cycle
+    def __enter__(self) -> "WorkerPool":
+        try:
+            self.start()
+        except BaseException:
+            self.terminate()
+            raise
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.terminate()
+
+    def start(self) -> None:
+        """Start the workers (SIGINT held meanwhile, and inherited blocked by them)."""
+        if self._started:
+            return
+        self._started = True
+        method = self._ctx.get_start_method()
+        direct = method != "forkserver"
+        owner = os.getpid()
+        if method != "fork" and os.name == "posix":
+            # Started by the first spawn otherwise, and starting it unblocks SIGINT
+            # (multiprocessing.resource_tracker.ensure_running), so later workers would start
+            # with Ctrl-C live and print a KeyboardInterrupt traceback from their imports.
+            from multiprocessing import resource_tracker
+
+            resource_tracker.ensure_running()
+        with interrupts_deferred(), _sigint_blocked(), main_not_reimported():
+            for i in range(self.jobs):
+                ours, theirs = self._ctx.Pipe(duplex=True)
+                proc = self._ctx.Process(
+                    target=_worker_main, name=f"npr-comp-worker-{i + 1}", daemon=True,
+                    args=(theirs, owner, direct, self._init_ref, self._initargs, self._func_ref))
+                w = _Worker(proc, ours)
+                self.workers.append(w)
+                try:
+                    proc.start()
+                finally:
+                    theirs.close()
+
+    def close(self) -> None:
+        """Ask every worker to exit and reap it (SIGTERM/SIGKILL one that does not within 10 s)."""
+        self._stop(graceful=True)
+
+    def terminate(self) -> None:
+        """Stop every worker now: SIGTERM, SIGKILL after :attr:`grace` seconds, then reap."""
+        self._stop(graceful=False)
+
+    def _stop(self, graceful: bool) -> None:
+        interrupted = False
+        while True:  # a Ctrl-C just before the handler is swapped: start over, the steps are idempotent
+            try:
+                with interrupts_deferred(reraise=False) as held:
+                    self._stop_workers(graceful, held)
+                interrupted = interrupted or held.interrupted
+                break
+            except KeyboardInterrupt:
+                interrupted, graceful = True, False
+        if interrupted:
+            raise KeyboardInterrupt
+
+    def _stop_workers(self, graceful: bool, held: _Held) -> None:
+        from multiprocessing.connection import wait
+
+        def alive() -> list[_Worker]:
+            return [w for w in self.workers if w.proc.pid is not None and w.proc.exitcode is None]
+
+        def wait_exit(seconds: float) -> None:
+            end = time.monotonic() + seconds
+            while (left := alive()) and time.monotonic() < end and not (graceful and held.interrupted):
+                wait([w.proc.sentinel for w in left], timeout=min(0.05, max(0.0, end - time.monotonic())))
+
+        if graceful:
+            for w in alive():
+                try:
+                    w.conn.send(_STOP)
+                except (OSError, ValueError):
+                    pass
+            wait_exit(10.0)
+            graceful = False
+        for w in alive():
+            try:
+                w.proc.terminate()
+            except (OSError, ValueError):
+                pass
+        wait_exit(self.grace)
+        for w in alive():
+            try:
+                w.proc.kill()
+            except (OSError, ValueError):
+                pass
+        for w in self.workers:
+            if w.proc.pid is not None:
+                w.proc.join()  # waitpid: no zombie is left behind
+            w.conn.close()
+
+    # -- work
+    def imap_unordered(self, items) -> Iterator:
+        """Yield ``func(item)`` for every item, in the order they finish.
+
+        Raises
+        ------
+        Exception
+            What ``func`` (or the initializer) raised in a worker, with the worker's
+            traceback as its cause.
+        WorkerDied
+            A worker exited without answering.
+        """
+        from multiprocessing.connection import wait
+
+        self.start()
+        todo = list(items)
+        todo.reverse()
+        busy: dict[object, _Worker] = {}
+
+        def give(w: _Worker) -> None:
+            if todo:
+                w.item, w.busy = todo.pop(), True
+                busy[w.conn] = w
+                try:
+                    w.conn.send(w.item)
+                except OSError:
+                    raise self._died(w) from None
+            else:
+                w.busy = False
+                busy.pop(w.conn, None)
+
+        for w in self.workers:
+            give(w)
+        while busy:
+            ready = wait([*busy, *(w.proc.sentinel for w in busy.values())])
+            for r in ready:
+                w = busy.get(r)
+                if w is None:  # a sentinel: the process ended; its last message may still be unread
+                    w = next((x for x in busy.values() if x.proc.sentinel == r), None)
+                    if w is None or w.conn.poll():
+                        continue
+                    raise self._died(w)
+                try:
+                    tag, *payload = w.conn.recv()
+                except (EOFError, OSError):
+                    raise self._died(w) from None
+                if tag == "error":
+                    err, tb = payload
+                    err.__cause__ = _RemoteTraceback(tb)
+                    raise err
+                result = payload[0]
+                give(w)
+                yield result
+
+    def _died(self, w: _Worker) -> WorkerDied:
+        w.proc.join(1.0)
+        code = w.proc.exitcode
+        how = (f"was killed by {signal.Signals(-code).name}" if code is not None and code < 0
+               and -code in signal.valid_signals() else f"exited (status {code})")
+        return WorkerDied(f"worker process {w.proc.pid} {how} while working on {w.item!r}"
+                          + (" (out of memory?)" if code == -signal.SIGKILL else ""))
+
+
+def stop_resource_tracker(timeout: float = 2.0) -> bool:
+    """Stop and reap multiprocessing's resource tracker, if this process started it.
+
+    The ``spawn`` start method starts a tracker process, which exits once every process
+    holding its pipe has exited; nobody waits for it, so a program that exits right after
+    its workers leaves it to ``init`` (and as a zombie where ``init`` does not reap). A
+    program (not a library) calls this on its way out, after its workers are reaped.
+
+    Returns
+    -------
+    bool
+        Whether a tracker was running and has been reaped.
+    """
+    try:
+        from multiprocessing import resource_tracker
+    except ImportError:  # pragma: no cover
+        return False
+    rt = getattr(resource_tracker, "_resource_tracker", None)
+    lock = getattr(rt, "_lock", None)
+    if rt is None or lock is None or getattr(rt, "_fd", None) is None or getattr(rt, "_pid", None) is None:
+        return False
+    with lock:
+        fd, pid = rt._fd, rt._pid
+        if fd is None or pid is None:
+            return False
+        rt._fd = rt._pid = None
+        try:
+            os.close(fd)  # end-of-file: the tracker exits once no worker holds the pipe either
+        except OSError:
+            pass
+        end = time.monotonic() + timeout
+        while True:
+            try:
+                done, _ = os.waitpid(pid, os.WNOHANG)
+            except ChildProcessError:
+                return True
+            if done:
+                return True
+            if time.monotonic() >= end:
+                return False  # it exits by itself once the last holder of its pipe does
+            time.sleep(0.01)

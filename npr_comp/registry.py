@@ -39,6 +39,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ParamError
+from .io.jsonfile import MAX_DEPTH, JSONLimitError, json_depth, loads_strict, path_part
 
 __all__ = [
     "Param",
@@ -50,6 +51,7 @@ __all__ = [
     "get",
     "ALL",
     "CAMERA",
+    "CheckFn",
 ]
 
 log = logging.getLogger("npr_comp")
@@ -64,11 +66,32 @@ CAMERA = "@camera"
 _PARAM_TYPES = ("float", "int", "bool", "str", "choice", "color", "floats", "json", "path", "channels")
 
 
-def _fmt(v: Any) -> str:
+def _fmt(v: Any, limit: int = 80) -> str:
+    """A value for a message: JSON, abbreviated past ``limit`` characters (a 400-digit integer stays short).
+
+    Examples
+    --------
+    >>> _fmt(10**400)
+    '1000000000...(401 digits)'
+    >>> _fmt([1, 2])
+    '[1, 2]'
+    """
+    if isinstance(v, int) and not isinstance(v, bool) and abs(v) >= 10**30:
+        digits = len(str(abs(v)))
+        return f"{'-' if v < 0 else ''}{str(abs(v))[:10]}...({digits} digits)"
     try:
-        return json.dumps(v)
-    except (TypeError, ValueError):
-        return repr(v)
+        s = json.dumps(v)
+    except (TypeError, ValueError, RecursionError):
+        s = repr(v) if not isinstance(v, (list, dict, tuple)) else f"<{type(v).__name__}>"
+    return s if len(s) <= limit else f"{s[:limit]}...({len(s)} characters)"
+
+
+def _range_text(lo: float | None, hi: float | None) -> str:
+    return f"[{'-inf' if lo is None else _fmt(lo)}, {'inf' if hi is None else _fmt(hi)}]"
+
+
+#: Largest magnitude of an int knob (a C int64, what numpy and OpenCV take).
+INT_LIMIT = 2**63 - 1
 
 
 @dataclass(frozen=True)
@@ -205,16 +228,20 @@ class Param:
         if t == "float":
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ParamError(f"{label}: expected a number, got {_fmt(value)}")
-            v = float(value)
-            if math.isnan(v):
+            if isinstance(value, float) and math.isnan(value):
                 raise ParamError(f"{label}: NaN is not allowed")
-            return self._range(v, label)
+            if isinstance(value, float) and math.isinf(value):
+                raise ParamError(f"{label}: expected a finite number, got {value}")
+            return self._float(value, label)
         if t == "int":
             if isinstance(value, bool) or not isinstance(value, (int, float)) or (
                 isinstance(value, float) and not value.is_integer()
             ):
                 raise ParamError(f"{label}: expected an integer, got {_fmt(value)}")
-            return self._range(int(value), label)
+            v = self._range(int(value), label)
+            if abs(v) > INT_LIMIT:
+                raise ParamError(f"{label}: {_fmt(v)} is out of range {_range_text(-INT_LIMIT, INT_LIMIT)}")
+            return v
         if t == "bool":
             if not isinstance(value, bool):
                 raise ParamError(f"{label}: expected true or false, got {_fmt(value)}")
@@ -234,20 +261,20 @@ class Param:
             return value
         if t == "color":
             if isinstance(value, (int, float)) and not isinstance(value, bool):
-                vals = [float(value)] * 3 + [1.0]
+                vals = [value] * 3 + [1.0]
             elif isinstance(value, (list, tuple)) and len(value) in (3, 4) and all(
                 isinstance(x, (int, float)) and not isinstance(x, bool) for x in value
             ):
-                vals = [float(x) for x in value] + ([1.0] if len(value) == 3 else [])
+                vals = list(value) + ([1.0] if len(value) == 3 else [])
             else:
                 raise ParamError(f"{label}: expected a number or a list of 3 or 4 numbers, got {_fmt(value)}")
-            return [self._range(v, label) for v in vals]
+            return [self._float(v, label) for v in vals]
         if t == "floats":
             if not isinstance(value, (list, tuple)) or not all(
                 isinstance(x, (int, float)) and not isinstance(x, bool) for x in value
             ):
                 raise ParamError(f"{label}: expected a list of numbers, got {_fmt(value)}")
-            return [self._range(float(x), label) for x in value]
+            return [self._float(x, label) for x in value]
         if t == "channels":
             if isinstance(value, str):
                 return [c.strip() for c in value.split(",") if c.strip()]
@@ -255,15 +282,31 @@ class Param:
                 return list(value)
             raise ParamError(f"{label}: expected channel names (a list or a comma string), got {_fmt(value)}")
         if t == "json":
+            if json_depth(value) > MAX_DEPTH:
+                raise ParamError(f"{label}: nested deeper than {MAX_DEPTH} levels of arrays and objects")
             return copy.deepcopy(value)
         raise AssertionError(t)
 
     def _range(self, v: float, label: str) -> Any:
         lo, hi = self.min, self.max
         if (lo is not None and v < lo) or (hi is not None and v > hi):
-            rng = f"[{'-inf' if lo is None else _fmt(lo)}, {'inf' if hi is None else _fmt(hi)}]"
-            raise ParamError(f"{label}: {_fmt(v)} is out of range {rng}")
+            raise ParamError(f"{label}: {_fmt(v)} is out of range {_range_text(lo, hi)}")
         return v
+
+    def _float(self, x: float, label: str) -> float:
+        """A number as a float within the range; an integer too large for a float is refused, not an OverflowError.
+
+        A number too large for a float is range-checked as given (Python
+        compares a huge integer with a float exactly), so a 400-digit integer
+        reads as out of range, abbreviated, when the knob has a range.
+        """
+        try:
+            v = float(x)
+        except OverflowError:
+            self._range(x, label)  # out of a declared range: say so, with the number (abbreviated) as given
+            raise ParamError(f"{label}: {_fmt(x)} is out of range {_range_text(self.min, self.max)} "
+                             f"(too large for a float)") from None
+        return self._range(v, label)
 
     def parse(self, text: str, where: str = "") -> Any:
         """Parse a command-line string (``--set node.knob=VALUE``) and check it.
@@ -286,8 +329,10 @@ class Param:
         if t in ("str", "path", "choice"):
             return self.check(text, where)
         try:
-            value: Any = json.loads(text)
-        except ValueError:
+            value: Any = loads_strict(text)
+        except JSONLimitError as e:  # JSON a strict parser refuses (a repeated key, deep nesting, NaN, 1e400)
+            raise ParamError(f"{where or self.name}: {e}") from None
+        except ValueError:  # not JSON: a word, a list of words
             value = text
         if t == "bool":
             if isinstance(value, str) or (isinstance(value, int) and not isinstance(value, bool) and value in (0, 1)):
@@ -302,6 +347,8 @@ class Param:
                 nums = [float(w) for w in words]
             except ValueError:
                 nums = None
+            if nums and not all(math.isfinite(x) for x in nums):
+                raise ParamError(f"{where or self.name}: expected finite numbers, got {_fmt(text, 40)}")
             if nums:
                 value = nums[0] if (t == "color" and len(nums) == 1) else nums
         elif t in ("int", "float") and isinstance(value, str):
@@ -309,6 +356,9 @@ class Param:
                 value = float(value) if t == "float" else int(value)
             except ValueError:
                 pass
+            else:
+                if isinstance(value, float) and not math.isfinite(value):  # "inf", "nan", 1e999 as text
+                    raise ParamError(f"{where or self.name}: expected a finite number, got {_fmt(text, 40)}")
         return self.check(value, where)
 
     def describe(self) -> dict[str, Any]:
@@ -329,6 +379,14 @@ class Param:
 
 
 NeedsFn = Callable[[Mapping[str, Any]], Iterable[str]]
+#: A node's cross-knob check: resolved params -> problems, each ``"knob: message"`` (or raises ParamError).
+CheckFn = Callable[[Mapping[str, Any]], "Iterable[str] | None"]
+
+
+def check_doc(fn: CheckFn) -> str:
+    """What a cross-knob check requires, for ``npr-comp nodes``: its docstring's first line (else its name)."""
+    doc = inspect.getdoc(fn) or ""
+    return doc.split("\n\n")[0].replace("\n", " ").strip() or getattr(fn, "__name__", "check")
 
 
 @dataclass(frozen=True)
@@ -431,6 +489,7 @@ class NodeType:
     sink: bool = False
     fingerprint: Callable[[Mapping[str, Any], Context], Any] | None = None
     module: str = ""
+    checks: tuple[CheckFn, ...] = ()
 
     @property
     def is_source(self) -> bool:
@@ -461,14 +520,49 @@ class NodeType:
         Raises
         ------
         ParamError
-            For an unknown knob (listing the knobs) or a bad value.
+            For an unknown knob (listing the knobs), a bad value, or a
+            cross-knob check that fails (:meth:`check_params`).
         """
         known = {p.name: p for p in self.params}
-        out = {p.name: p.check(p.default, f"{self.name}.{p.name}") for p in self.params}
+        out = self.resolved_defaults()
         for k, v in given.items():
             if k not in known:
                 raise ParamError(self.unknown_param_message(k, where))
             out[k] = known[k].check(v, f"{where}{k}" if where else f"{self.name}.{k}")
+        problems = self.check_params(out, where)
+        if problems:
+            raise ParamError("; ".join(problems))
+        return out
+
+    def resolved_defaults(self) -> dict[str, Any]:
+        """Every knob's default, checked and normalised (as :meth:`resolve_params` with nothing given)."""
+        return {p.name: p.check(p.default, f"{self.name}.{p.name}") for p in self.params}
+
+    def check_params(self, params: Mapping[str, Any], where: str = "") -> list[str]:
+        """Problems the node's cross-knob checks find in resolved params (empty: none).
+
+        Each check returns (or raises, as a :class:`ParamError`) messages that
+        start with the knob they are about (``"edge_width: 0.2 must be ..."``);
+        they are prefixed with ``where`` (``"nodes.spawn.params."``, default
+        ``"<Op>."``), so each problem carries its JSON path.
+
+        Examples
+        --------
+        >>> def lower_below(p):
+        ...     return [] if p["lo"] < p["hi"] else [f"lo: {p['lo']} must be below hi ({p['hi']})"]
+        >>> nt = NodeType("T", lambda ctx: None, (), (Param.float("lo", 0.0), Param.float("hi", 1.0)),
+        ...               checks=(lower_below,))
+        >>> nt.check_params({"lo": 2.0, "hi": 1.0}, "nodes.t.params.")
+        ['nodes.t.params.lo: 2.0 must be below hi (1.0)']
+        """
+        prefix = where or f"{self.name}."
+        out: list[str] = []
+        for fn in self.checks:
+            try:
+                found = list(fn(params) or ())
+            except ParamError as e:
+                found = [str(e)]
+            out += [f"{prefix}{m}" for m in found]
         return out
 
     @property
@@ -518,7 +612,7 @@ class NodeType:
         names = [p.name for p in self.params]
         near = difflib.get_close_matches(k, names, n=1)
         hint = f" (did you mean '{near[0]}'?)" if near else ""
-        return f"{where}{k}: unknown knob for {self.name}{hint}; knobs: {', '.join(names) or '(none)'}"
+        return f"{where}{path_part(k)}: unknown knob for {self.name}{hint}; knobs: {', '.join(names) or '(none)'}"
 
     def produces_for(self, params: Mapping[str, Any]) -> tuple[str, ...]:
         """Roles/channels the node writes, for resolved params (``produces`` may be a callable of them)."""
@@ -548,6 +642,7 @@ class NodeType:
                 for n, i in enumerate(self.inputs)
             ],
             "params": [p.describe() for p in self.params],
+            "checks": [check_doc(fn) for fn in self.checks],
             "produces": "(depends on params)" if callable(self.produces) else list(self.produces),
             "outputs": ["out"],
         }
@@ -567,10 +662,18 @@ def node(
     uses_frame: bool | Callable[[Mapping[str, Any]], bool] = False,
     sink: bool = False,
     fingerprint: Callable[[Mapping[str, Any], Context], Any] | None = None,
+    checks: Sequence[CheckFn] = (),
 ) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """Register a node type; see the module docstring.
 
     The decorated function is returned unchanged.
+
+    ``checks`` are cross-knob checks: functions of the resolved params that
+    return problems (``"knob: message"``, e.g. a lower bound that must stay
+    below a threshold). They run wherever params are checked, in
+    ``validate`` (with the node's JSON path) as at render time, so a node
+    never refuses at render time what validation accepted. The defaults must
+    pass them. ``npr-comp nodes --json`` lists their docstrings.
 
     Raises
     ------
@@ -594,7 +697,11 @@ def node(
             sink=sink,
             fingerprint=fingerprint,
             module=fn.__module__,
+            checks=tuple(checks),
         )
+        bad = nt.check_params(nt.resolved_defaults())
+        if bad:
+            raise TypeError(f"{name}: the defaults fail the node's checks: {'; '.join(bad)}")
         old = _REGISTRY.get(name)
         if old is not None and (old.module, old.fn.__qualname__) != (nt.module, fn.__qualname__):
             raise TypeError(f"node type '{name}' is declared twice ({old.module} and {nt.module})")

@@ -150,9 +150,11 @@ def test_damaged_files_fail_cleanly_through_the_cli(shared_data):
 def test_nan_inf_never_leak_silently(shared_data, tmp_path, capsys):
     src = shared_data / "TestImages" / "BrightRingsNanInf.exr"
     g = tmp_path / "g.json"
+    # the grade is disabled (a passthrough): the file's NaN/inf reach the Write, whose policy handles them
+    # (an enabled Grade treats non-finite colours as 0 / the largest half itself, issue 14)
     g.write_text(json.dumps({"version": 1, "nodes": {
         "read": {"op": "Read", "params": {"file": str(src)}},
-        "grade": {"op": "Grade", "inputs": {"image": "read"}, "params": {"gain": 0.5}},
+        "grade": {"op": "Grade", "inputs": {"image": "read"}, "params": {"gain": 0.5}, "disable": True},
         "write": {"op": "Write", "inputs": {"image": "grade"}, "params": {"file": str(tmp_path / "o.exr")}},
     }, "outputs": {"main": "write"}}))
     assert main(["run", str(g), "-q"]) == 0
@@ -163,7 +165,11 @@ def test_nan_inf_never_leak_silently(shared_data, tmp_path, capsys):
     assert main(["run", str(g), "-q", "--set", "write.nonfinite=error"]) == 1
     assert "NaN, infinite" in capsys.readouterr().err
     # finite values beyond half's range would turn into inf in a half EXR: same policy
-    assert main(["run", str(g), "-q", "--set", "grade.gain=1e6", "--set", "write.pixel_type=half",
+    doc = json.loads(g.read_text())
+    del doc["nodes"]["grade"]["disable"]
+    g2 = tmp_path / "g2.json"
+    g2.write_text(json.dumps(doc))
+    assert main(["run", str(g2), "-q", "--set", "grade.gain=1e6", "--set", "write.pixel_type=half",
                  "--set", f"write.file={tmp_path / 'big.exr'}"]) == 0
     assert "beyond half's range" in capsys.readouterr().err
     big = read_exr(tmp_path / "big.exr")

@@ -75,7 +75,7 @@ def test_missing_frame_is_an_error_naming_frame_and_path(tmp_path, seq, capsys):
 
 def test_skip_bad_frames_goes_on_and_lists_them(tmp_path, seq, capsys):
     g = outline_graph(tmp_path, seq)
-    assert main(["run", str(g), "--frames", "3-6", "--skip-bad-frames", "-q"]) == 0
+    assert main(["run", str(g), "--frames", "3-6", "--skip-bad-frames", "-q"]) == 3  # partial success
     err = capsys.readouterr().err
     assert "skipped 2 bad frame(s): 5-6" in err
     assert len(list((tmp_path / "out").iterdir())) == 2
@@ -208,7 +208,7 @@ def test_gap_inside_the_sequence_is_reported(tmp_path, capsys):
     g = outline_graph(tmp_path, pattern)
     assert main(["run", str(g), "-q"]) == 1
     assert "shot.0003.exr: no such file" in capsys.readouterr().err
-    assert main(["run", str(g), "-q", "--skip-bad-frames"]) == 0
+    assert main(["run", str(g), "-q", "--skip-bad-frames"]) == 3
     assert "skipped 1 bad frame(s): 3" in capsys.readouterr().err
     # every frame bad: nothing written is a failure even when skipping
     assert main(["run", str(g), "-q", "--skip-bad-frames", "--frames", "7-8"]) == 1

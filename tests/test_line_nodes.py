@@ -644,9 +644,9 @@ def test_pencil_on_blender_world_normals_without_camera(tmp_path, capsys):
     png = read_image(str(tmp_path / "p.0001.png"))
     assert png.shape == (90, 160, 4) and np.isfinite(png).all() and png[..., :3].std() > 0.02
     capsys.readouterr()
-    assert main(argv) == 0  # no light: the camera from the Position pass places the default key light
+    assert main(argv) == 0  # no light: the one fitted to the render's shading (Combined over DiffCol)
     err = capsys.readouterr().err
-    assert "camera from the position pass" in err and "(camera space)" in err
+    assert "using the light fitted to the render's diffuse shading" in err and "(world space)" in err
     img = evaluate({"read": {"op": "Read", "params": {"file": str(BLENDER)}},
                     "p": {"op": "Pencil", "inputs": {"image": "read"},
                           "params": {"tone": "luminance", "direction": "screen", "channel": "t"}}}, "p")

@@ -374,11 +374,28 @@ def test_world_normals_without_light_or_camera_use_a_world_key_light(shot, caplo
     from npr_comp.nodes.shading import default_world_light
 
     world = world_image(shot, camera=False).with_meta(attributes={})
+    albedo = set(world.meta.roles["albedo"])
+    world = world.with_meta(roles={k: v for k, v in world.meta.roles.items() if k != "albedo"})  # nothing to fit to
+    world = world.select([c for c in world.names if c not in albedo])
     with caplog.at_level("WARNING", logger="npr_comp"):
         got = run("CelShade", world)
     # the example's world is Y-up (its ground faces +Y): the key light stands 60° above that ground
     assert "world-space key light 60 deg above the ground of a Y-up world" in caplog.text
     want = run("CelShade", world, light_direction=default_world_light("Y").tolist(), light_space="world")
+    np.testing.assert_array_equal(rgb(got), rgb(want))
+
+
+def test_without_a_light_the_one_fitted_to_the_shading_is_used(shot, caplog):
+    """With a beauty and an albedo the default light is the one that explains the render's shading."""
+    world = world_image(shot, camera=False).with_meta(attributes={})
+    with caplog.at_level("WARNING", logger="npr_comp"):
+        got = run("CelShade", world)
+    assert "using the light fitted to the render's diffuse shading" in caplog.text
+    from npr_comp.nodes.shading import fitted_light
+
+    direction, space = fitted_light(world)
+    assert space == "world" and np.degrees(np.arccos(np.clip(direction @ L_WORLD, -1, 1))) < 3
+    want = run("CelShade", world, light_direction=direction.tolist(), light_space="world")
     np.testing.assert_array_equal(rgb(got), rgb(want))
 
 
@@ -455,11 +472,13 @@ def test_graphs_run_on_blender_with_a_world_light(tmp_path, capsys, name, node):
     assert img.shape[:2] == (90, 160) and np.isfinite(img).all() and img.std() > 0.05
     if name == "sin_city":
         return  # silhouette-like modes need no light; shaded ones are covered above
-    # without a light: the camera recovered from the Position pass places the default key light
+    # without a light: the sun fitted to the render's shading (Combined over DiffCol), within 5° of the scene's
     rc = main(common)
     err = capsys.readouterr().err
-    assert rc == 0 and "derived what the file lacks: camera from the position pass" in err, err
-    assert "using [-0.45, 0.6, 0.66] (camera space)" in err
+    assert rc == 0 and "using the light fitted to the render's diffuse shading" in err, err
+    got = np.array([float(x) for x in err.split("towards [")[1].split("]")[0].split(",")])
+    sun = np.asarray(SUN_WORLD) / np.linalg.norm(SUN_WORLD)
+    assert np.degrees(np.arccos(np.clip(got @ sun / np.linalg.norm(got), -1, 1))) < 5
 
 
 def test_blender_cel_shading_is_world_space_lambert(tmp_path):

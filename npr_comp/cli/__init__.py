@@ -4,21 +4,60 @@ Each subcommand is a module of this package exposing ``NAME``, ``HELP``,
 ``add_arguments(parser)`` and ``main(args) -> int``; modules are discovered,
 so a new subcommand is a new file. User errors (:class:`~npr_comp.errors.NprError`)
 print one line ``npr-comp: error: ...`` and exit 1; usage errors exit 2;
-Ctrl-C exits 130 without a traceback (outputs are written atomically, so
-nothing is left half-written).
+Ctrl-C exits 130 with one line, ``npr-comp: interrupted``, and no traceback, at
+any moment from the first line of this module on (while the subcommands import,
+while a frame renders, while worker processes start or stop); workers are
+stopped and reaped first, and outputs are written atomically, so nothing is left
+half-written.
 """
 
 from __future__ import annotations
 
-import argparse
-import importlib
-import logging
-import pkgutil
+import _signal  # built in: no file to read before the handler below is in place
 import sys
-from collections.abc import Sequence
 
-from .. import __version__
-from ..errors import NprError
+
+def _is_program() -> bool:
+    """Whether this process is ``npr-comp`` itself (the console script or ``python -m npr_comp``)."""
+    main_mod = sys.modules.get("__main__")
+    spec = getattr(main_mod, "__spec__", None)
+    if spec is not None and getattr(spec, "name", None) in ("npr_comp.__main__", "npr_comp.cli.__main__"):
+        return True
+    name = sys.argv[0].replace("\\", "/").rsplit("/", 1)[-1] if sys.argv and sys.argv[0] else ""
+    return name in ("npr-comp", "npr-comp.exe", "npr-comp-script.py")
+
+
+_PROGRAM = _is_program()
+_early_interrupts: list[int] = []
+_sigint_seen = [False]  # the program got a Ctrl-C (whatever a library made of the KeyboardInterrupt)
+
+
+def _hold_early_interrupt(signum: int, frame: object) -> None:
+    _sigint_seen[0] = True
+    _early_interrupts.append(signum)
+
+
+def _on_interrupt(signum: int, frame: object) -> None:
+    _sigint_seen[0] = True
+    raise KeyboardInterrupt
+
+
+# When this process is the command, a Ctrl-C from here until the subcommands are imported
+# (the imports below, then build_parser's: NumPy, OpenCV, ..., about 0.6 s) is held, and
+# raised in main() once they are done: an import cut in the middle can fail in odd ways.
+# A library importing this module keeps its own handler.
+if _PROGRAM and _signal.getsignal(_signal.SIGINT) is _signal.default_int_handler:
+    _signal.signal(_signal.SIGINT, _hold_early_interrupt)
+
+import argparse  # noqa: E402
+import importlib  # noqa: E402
+import logging  # noqa: E402
+import pkgutil  # noqa: E402
+import signal  # noqa: E402
+from collections.abc import Sequence  # noqa: E402
+
+from .. import __version__  # noqa: E402
+from ..errors import NprError  # noqa: E402
 
 __all__ = ["main", "build_parser"]
 
@@ -72,20 +111,99 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``npr-comp``; returns the exit status."""
+    """Entry point of ``npr-comp``; returns the exit status.
+
+    When this process is the ``npr-comp`` program (``argv`` not given): a Ctrl-C
+    while the subcommands import is held until they are imported; any error that
+    comes out after a Ctrl-C is reported as the interrupt (status 130); and a Ctrl-C
+    after the command has finished, or while it reports an interrupt, is ignored:
+    the process is exiting anyway, and Python's shutdown must not print a traceback.
+    Called with ``argv`` (tests, other programs) it changes no signal handler.
+    """
+    program = _PROGRAM and argv is None
+    code = 130
+    try:
+        try:
+            code = _main(argv, program)
+        except KeyboardInterrupt:
+            code = _interrupted(program)
+        except Exception:
+            # A KeyboardInterrupt inside an extension module's import comes out as an ImportError
+            # (NumPy's "PyCapsule_Import could not import module datetime"), say; after a
+            # Ctrl-C, whatever comes out is the interrupt.
+            if not (program and _sigint_seen[0]):
+                raise
+            code = _interrupted(program)
+        finally:
+            if program:
+                _on_the_way_out()
+    except KeyboardInterrupt:  # came just before the handler was swapped on the way out
+        code = _interrupted(program)
+        if program:
+            _on_the_way_out()
+    return code
+
+
+def _main(argv: Sequence[str] | None, program: bool = False) -> int:
     parser = build_parser()
+    if program:
+        _arm_interrupts()
     args = parser.parse_args(argv)
     setup_logging(args.verbose)
     try:
         return int(args._main(args) or 0)
     except NprError as e:
+        if program and _sigint_seen[0]:
+            raise KeyboardInterrupt from e
         print(f"npr-comp: error: {_one_line(str(e))}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print("npr-comp: interrupted", file=sys.stderr)
-        return 130
     except BrokenPipeError:
         return 0
+
+
+def _arm_interrupts() -> None:
+    """From now on Ctrl-C raises KeyboardInterrupt; raise it now for one held while importing."""
+    if signal.getsignal(signal.SIGINT) in (_hold_early_interrupt, signal.default_int_handler):
+        signal.signal(signal.SIGINT, _on_interrupt)
+    if _early_interrupts:
+        _early_interrupts.clear()
+        raise KeyboardInterrupt
+
+
+def _ignore_interrupts() -> None:
+    # A Python-level handler, not SIG_IGN: a SIGINT already caught by the C handler is then
+    # dropped silently instead of "Signal 2 ignored due to race condition".
+    signal.signal(signal.SIGINT, _hold_early_interrupt)
+
+
+def _interrupted(program: bool) -> int:
+    if program:
+        while True:  # a second Ctrl-C right now must not show a traceback either
+            try:
+                _ignore_interrupts()
+                break
+            except KeyboardInterrupt:
+                continue
+    print("npr-comp: interrupted", file=sys.stderr)
+    # CPython marks a KeyboardInterrupt raised inside code that exec()/eval() of a string
+    # runs (dataclass and namedtuple methods are made that way while modules import) as
+    # "unhandled" even though it was caught here, and ``python -m npr_comp`` then ends by
+    # SIGINT instead of exiting 130; the mark is cleared by the next such exec.
+    exec("None")
+    return 130
+
+
+def _on_the_way_out() -> None:
+    """The program is done: ignore Ctrl-C from here on, and reap multiprocessing's helper."""
+    _ignore_interrupts()
+    if "multiprocessing.resource_tracker" in sys.modules:
+        from ..parallel import stop_resource_tracker
+
+        stop_resource_tracker()
+    # Last, SIG_IGN itself: Python's finalization puts a Python-level handler back to SIG_DFL,
+    # and a Ctrl-C in the last milliseconds would then kill the finished process (status -2).
+    # (signal.signal runs a SIGINT already caught, with the handler above, before it swaps.)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _one_line(msg: str) -> str:

@@ -1,15 +1,25 @@
-"""``npr-comp run GRAPH``: render a graph over a frame range."""
+"""``npr-comp run GRAPH``: render a graph over a frame range.
+
+Exit status: 0 every frame written; 1 an error (nothing more is written
+after the failing frame); 2 a usage error; 3 (:data:`EXIT_PARTIAL`) with
+``--skip-bad-frames``, some frames were skipped and the others written. A
+farm manager can retry exactly the frames the log lists as skipped.
+"""
 
 from __future__ import annotations
 
 import argparse
 import logging
 import os
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
-from ..errors import GraphError, InputError, ParamError
-from ..evaluate import frames_for, run_frames
+from ..errors import GraphError, InputError, NprError, ParamError
+from ..evaluate import frames_for, make_plan, run_frames
 from ..graph import Graph, load_graph
+from ..io import sequence
+from ..nodes.io import file_key, frame_path, overwrite_message
 from ..registry import get
 from ..progress import Progress
 
@@ -17,13 +27,20 @@ NAME = "run"
 HELP = "Render a JSON graph over an EXR sequence."
 log = logging.getLogger("npr_comp")
 
+#: Exit status of ``run --skip-bad-frames`` when some frames were skipped (0: all written, 1: error, 2: usage).
+EXIT_PARTIAL = 3
+EPILOG = ("exit status: 0 every frame written; 1 error; 2 usage error; "
+          "3 some frames skipped (--skip-bad-frames), the others written.")
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("graph", help="Graph document (JSON).")
+    p.epilog = EPILOG
     add_graph_overrides(p)
     p.add_argument("--frames", "-F", metavar="RANGE", help="Frames, e.g. 1-10, 1-10x2, '1,3,5-9' (default: the graph's, else every frame of the input on disk).")
     p.add_argument("-j", "--jobs", type=int, default=1, metavar="N", help="Render frames in N processes (identical pixels to -j 1).")
-    p.add_argument("--skip-bad-frames", action="store_true", help="Go on when a frame fails (missing or damaged) and list the skipped frames at the end.")
+    p.add_argument("--skip-bad-frames", action="store_true", help="Go on when a frame fails (missing or damaged) and list the skipped frames at the end; "
+                   f"exit {EXIT_PARTIAL} if any was skipped.")
     p.add_argument("-q", "--quiet", action="store_true", help="No progress output.")
     p.add_argument("--profile", action="store_true", help="Print seconds per op at the end.")
 
@@ -88,11 +105,59 @@ def apply_overrides(graph: Graph, args: argparse.Namespace) -> Graph:
     return g
 
 
+def check_sources_untouched(graph: Graph, frames: Sequence[int | None]) -> None:
+    """Refuse a Write that would write over a file some Read of the graph reads.
+
+    Every Write the outputs need is compared, for every frame rendered, with
+    every Read's file for every frame rendered or on disk, by device and inode (so symlinks, hard links
+    and ``--output`` spellings of the same file are caught) or, for files not
+    on disk, by real path. A Write with ``overwrite_input`` set is allowed.
+
+    Raises
+    ------
+    InputError
+        One line naming the file, the Write and the Read.
+    """
+    base = graph.base_dir
+    sources: dict[tuple[Any, ...], tuple[str, str]] = {}
+    for name, spec in graph.nodes.items():
+        file = spec.params.get("file") if spec.op == "Read" else None
+        if not file or not isinstance(file, str):
+            continue
+        pattern = frame_path(file, None, base)
+        if pattern is not None:  # a single file
+            sources.setdefault(file_key(pattern), (name, pattern))
+            continue
+        on_disk: list[int] = []
+        try:
+            on_disk = sequence.existing_frames(str(graph.base_dir / os.path.expanduser(file)))
+        except (NprError, OSError):
+            pass
+        for f in sorted(set(on_disk) | {f for f in frames if f is not None}):
+            src = frame_path(file, f, base)
+            if src is not None:
+                sources.setdefault(file_key(src), (name, src))
+    if not sources:
+        return
+    plan = make_plan(graph)
+    for name in plan.order:
+        spec = graph.nodes[name]
+        params = plan.params[name]
+        if spec.op != "Write" or spec.disable or params.get("overwrite_input") or not params.get("file"):
+            continue
+        for f in frames:
+            out = frame_path(params["file"], f, base)
+            hit = sources.get(file_key(out)) if out is not None else None
+            if hit is not None:
+                raise InputError(overwrite_message(out, hit[1], name, hit[0]))
+
+
 def main(args: argparse.Namespace) -> int:
     graph = apply_overrides(load_graph(args.graph), args)
     frames = frames_for(graph, args.frames)
     if args.jobs < 1:
         raise ParamError(f"-j {args.jobs}: expected at least 1")
+    check_sources_untouched(graph, frames)
     prog = Progress(len(frames), "run", quiet=args.quiet)
     try:
         report = run_frames(graph, frames, jobs=args.jobs, skip_bad_frames=args.skip_bad_frames, on_frame=prog)
@@ -104,4 +169,4 @@ def main(args: argparse.Namespace) -> int:
     report.log_summary(quiet=args.quiet)
     if report.skipped and not report.frames:
         raise InputError(f"no frame was written: all {len(report.skipped)} frame(s) failed")
-    return 0
+    return EXIT_PARTIAL if report.skipped else 0

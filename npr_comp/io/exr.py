@@ -892,7 +892,9 @@ def write_exr(
     ----------
     path : str or path-like
         The output file; missing directories are created. Written to a
-        temporary sibling first and renamed (see :func:`~npr_comp.io.atomic.atomic_write`).
+        temporary sibling first, checked and flushed, then renamed (see
+        :func:`~npr_comp.io.atomic.atomic_write`): a failed write (a full
+        disk) raises and leaves a previous file under ``path`` untouched.
     channels : mapping of str to ndarray
         Channel name -> ``(H, W)`` plane, all of one shape. Names are kept
         as given (OpenEXR stores them sorted).
@@ -971,7 +973,7 @@ def write_exr(
             "displayWindow": box,
         }
     )
-    with atomic_write(path) as tmp:
+    with atomic_write(path, nonempty=True) as tmp:  # checked and flushed before the rename
         try:
             OpenEXR.File(header, planes).write(tmp)
         except Exception as e:

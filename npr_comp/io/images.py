@@ -9,15 +9,16 @@ NaN**. Float outputs (32-bit TIFF, EXR) stay linear.
 
 from __future__ import annotations
 
+import errno
 import os
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import numpy as np
 import OpenImageIO as oiio
 
 from ..errors import InputError, ParamError
-from .atomic import atomic_write
+from .atomic import atomic_write, write_bytes
 from .exr import write_exr
 
 __all__ = ["FORMATS", "srgb_encode", "srgb_decode", "write_image", "read_image"]
@@ -256,24 +257,102 @@ def _to_uint8_srgb(a: np.ndarray | Sequence[np.ndarray], alpha: int | None) -> n
 
 def _write_oiio(path: str, data: np.ndarray, fmt: str, alpha: int | None, encoded: bool,
                 compression: str | None) -> None:
+    """Encode with OpenImageIO, check every step, then write the file atomically.
+
+    Where the system has anonymous memory files (Linux ``memfd``), the image
+    is encoded in memory and its bytes are written to the temporary sibling
+    by :func:`~npr_comp.io.atomic.write_bytes`, so a full disk or quota
+    fails with the OS reason (``No space left on device``); libjpeg, which
+    would end the process on a failed write, never touches the disk.
+    Elsewhere OpenImageIO writes the temporary file itself and its error
+    state is checked. Either way the final name is renamed only after the
+    whole file is written and flushed.
+    """
     h, w, c = data.shape
     spec = oiio.ImageSpec(w, h, c, fmt)
     if alpha is not None:
         spec.alpha_channel = alpha
     spec.attribute("oiio:ColorSpace", "sRGB" if encoded else "linear")
+    ext = os.path.splitext(path)[1].lower()
+    if not encoded and ext in (".tif", ".tiff"):
+        # Exif "uncalibrated" (not sRGB); without an Exif entry OpenImageIO's TIFF writer fails to write an
+        # empty Exif directory and says so in its error state, which every write now checks
+        spec.attribute("Exif:ColorSpace", 65535)
     if compression:
         spec.attribute("compression", compression)
-    with atomic_write(path) as tmp:
-        out = oiio.ImageOutput.create(tmp)
-        if out is None:
-            raise InputError(f"{path}: cannot write image: {_msg(oiio.geterror())}")
+    with atomic_write(path, nonempty=True) as tmp:
+        mem = _memfile()
+        if mem is None:
+            try:
+                _encode(path, tmp, tmp, spec, data)
+            except InputError as e:
+                if _out_of_space(tmp):  # OpenImageIO's messages do not carry the OS reason
+                    detail = str(e).removeprefix(f"{path}: cannot write image: ")
+                    raise InputError(f"{path}: cannot write: {os.strerror(errno.ENOSPC)} ({detail})") from None
+                raise
+            return
         try:
-            if not out.open(tmp, spec):
-                raise InputError(f"{path}: cannot write image: {_msg(out.geterror())}")
-            if not out.write_image(data):
-                raise InputError(f"{path}: cannot write image: {_msg(out.geterror())}")
+            _encode(path, ext.lstrip("."), f"/proc/self/fd/{mem}", spec, data)
+            write_bytes(tmp, _chunks(mem), name=path)
         finally:
-            out.close()
+            os.close(mem)
+
+
+def _out_of_space(path: str) -> bool:
+    """Whether the file system holding ``path`` is (all but) full, right after a failed write to it."""
+    try:
+        st = os.statvfs(os.path.dirname(path) or ".")
+    except (OSError, AttributeError):
+        return False
+    return st.f_bavail * st.f_frsize < 64 * 1024
+
+
+def _memfile() -> int | None:
+    """An anonymous in-memory file OpenImageIO can open by name (``/proc/self/fd/N``), or None."""
+    create = getattr(os, "memfd_create", None)
+    if create is None or not os.path.isdir("/proc/self/fd"):
+        return None
+    try:
+        return create("npr_comp-image", getattr(os, "MFD_CLOEXEC", 0))
+    except OSError:
+        return None
+
+
+def _chunks(fd: int, size: int = 1 << 20) -> Iterator[bytes]:
+    """The content of file descriptor ``fd``, from the start, in ``size``-byte pieces."""
+    pos = 0
+    while True:
+        b = os.pread(fd, size, pos)
+        if not b:
+            return
+        pos += len(b)
+        yield b
+
+
+def _encode(path: str, kind: str, target: str, spec: Any, data: np.ndarray) -> None:
+    """Write ``data`` to ``target`` with OpenImageIO; any failure or error state raises InputError naming ``path``.
+
+    OpenImageIO may report a failed write only in its error state (PNG
+    returns True from ``write_image`` after a short write), so the returns
+    of ``open``, ``write_image`` and ``close`` and ``geterror()`` are all checked.
+    """
+    out = oiio.ImageOutput.create(kind)
+    if out is None:
+        raise InputError(f"{path}: cannot write image: {_msg(oiio.geterror())}")
+    problems: list[str] = []
+    ok = False
+    try:
+        ok = bool(out.open(target, spec))
+        if ok:
+            ok = bool(out.write_image(data))
+    finally:
+        problems.append(str(out.geterror()))
+        closed = bool(out.close())
+        problems.append(str(out.geterror()))
+    lines = [ln.strip().replace(target, "the file") for p in problems for ln in p.splitlines() if ln.strip()]
+    if not (ok and closed) or lines:
+        more = f" (and {len(lines) - 1} more errors)" if len(lines) > 1 else ""
+        raise InputError(f"{path}: cannot write image: {_msg(lines[0] if lines else '')[:300]}{more}")
 
 
 def _msg(text: Any) -> str:

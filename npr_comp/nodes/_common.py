@@ -15,6 +15,7 @@ import numpy as np
 from ..camera import world_to_camera_normals
 from ..errors import ChannelError, ParamError
 from ..image import Image
+from ..ops.color import _finite_color
 from ..ops.depth import canonical_depth
 
 __all__ = [
@@ -54,6 +55,7 @@ def get_rgba(img: Image, *, default: tuple[float, float, float, float] | None = 
     n = min(len(names), 4)
     for i in range(n):
         out[..., i] = img[names[i]]
+    out = _finite_color(out)  # a render's NaN / inf pixels: 0 / +-65504, so they spread no further
     if n == 1:  # grey beauty
         out[..., 1] = out[..., 0]
         out[..., 2] = out[..., 0]

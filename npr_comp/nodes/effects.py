@@ -57,7 +57,7 @@ def liquid(ctx: Context, image: Image, *, ids: list[float], body_color: list[flo
     planes = view_space_normals(image, f"{ctx.node or 'Liquid'} (Liquid's n·v, eq 25)")  # camera space, as v
     chosen = foreground_ids(image, [int(x) for x in ids])
     if chosen is not None and image.has_role("id"):
-        mask = surf & np.isin(get_ids(image).round().astype(np.int64), chosen)
+        mask = surf & np.isin(sh._id_labels(get_ids(image)), chosen)
     else:
         if chosen is not None:
             ctx.warn_once("ids", "liquid ids given but the image has no id AOV: every surface is liquid")
@@ -103,7 +103,7 @@ def _per_object_max(thick: np.ndarray, mask: np.ndarray, ids: np.ndarray | None)
     if ids is None:
         out[ok] = thick[ok].max()
         return out
-    lab = np.where(ok, ids.round().astype(np.int64), 0)
+    lab = np.where(ok, sh._id_labels(ids), 0)
     present = sh.label_ids(lab)
     if present.size:
         table = np.zeros(int(present.max()) + 1, np.float32)

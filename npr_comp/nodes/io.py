@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -55,7 +56,22 @@ def _check_matrix(v: Any, label: str) -> Any:
 _WRITE_EXTS = tuple(sorted(set(FORMATS) | {".sxr", ".mxr"}))
 
 
+def _check_file_name(v: Any, label: str) -> Any:
+    """Refuse NUL and other control characters in a file knob.
+
+    A NUL ends a C string, so the image libraries would write to (or read)
+    the part before it; a newline or escape in a file name breaks logs,
+    shell loops and farm managers. Both are graph validation problems.
+    """
+    bad = next((ch for ch in v if ord(ch) < 0x20 or 0x7F <= ord(ch) < 0xA0), None)
+    if bad is not None:
+        what = "a NUL byte" if bad == "\0" else f"the control character {bad!r}"
+        raise ParamError(f"{label}: {v!r} contains {what}; file names cannot hold control characters")
+    return v
+
+
 def _check_output_file(v: Any, label: str) -> Any:
+    _check_file_name(v, label)
     ext = os.path.splitext(v)[1].lower()
     if v and ext not in _WRITE_EXTS:
         raise ParamError(f"{label}: {v!r} has an unsupported extension; expected one of {', '.join(_WRITE_EXTS)}")
@@ -78,6 +94,64 @@ def _frame_file(params: Mapping[str, Any], ctx: Context) -> str:
     return pattern
 
 
+def frame_path(file: str, frame: int | None, base_dir: str | os.PathLike[str]) -> str | None:
+    """The file a Read or Write ``file`` knob names for ``frame`` (None for a sequence without a frame).
+
+    Parameters
+    ----------
+    file : str
+        The knob's value (a path or frame pattern, relative to ``base_dir``).
+    frame : int or None
+        The frame.
+    base_dir : path-like
+        The graph's folder.
+
+    Returns
+    -------
+    str or None
+        The resolved path.
+    """
+    ctx = Context(frame=frame, base_dir=Path(base_dir))
+    pat = sequence.parse_pattern(str(ctx.resolve_path(file)))
+    if pat.is_sequence:
+        return None if frame is None else pat.path(frame)
+    return str(ctx.resolve_path(file))
+
+
+def file_key(path: str | os.PathLike[str]) -> tuple[Any, ...]:
+    """What identifies a file: ``(device, inode)`` when it exists (so symlinks and hard links
+    compare equal), else its real path.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> d = tempfile.mkdtemp(); a = os.path.join(d, "a.exr"); open(a, "w").close()
+    >>> os.symlink(a, os.path.join(d, "b.exr"))
+    >>> file_key(a) == file_key(os.path.join(d, "b.exr")) == file_key(os.path.join(d, ".", "a.exr"))
+    True
+    >>> import shutil; shutil.rmtree(d)
+    """
+    path = os.fspath(path)
+    try:
+        st = os.stat(path)
+    except (OSError, ValueError):
+        return ("path", os.path.normcase(os.path.realpath(path)))
+    return ("inode", st.st_dev, st.st_ino)
+
+
+def same_file(a: str | os.PathLike[str], b: str | os.PathLike[str]) -> bool:
+    """Whether ``a`` and ``b`` are one file (see :func:`file_key`)."""
+    return file_key(a) == file_key(b)
+
+
+def overwrite_message(path: str, source: str, write_node: str, read_node: str | None = None) -> str:
+    """The one-line refusal to write over a source file."""
+    read = f"Read '{read_node}'" if read_node else "a Read"
+    src = "" if os.path.abspath(path) == os.path.abspath(source) else f" ({source})"
+    return (f"{path}: Write '{write_node}' would overwrite the input that {read} reads{src}; "
+            f"write elsewhere, or set {write_node}.overwrite_input=true to replace it")
+
+
 def _is_sequence(params: Mapping[str, Any]) -> bool:
     return bool(params.get("file")) and sequence.parse_pattern(params["file"]).is_sequence
 
@@ -94,7 +168,7 @@ def _read_fingerprint(params: Mapping[str, Any], ctx: Context) -> Any:
 @node(
     "Read",
     params=[
-        Param.path("file", "", doc="EXR file or frame pattern (shot.####.exr, %04d, @@@@, $F4); PNG/TIFF/JPEG too."),
+        Param.path("file", "", doc="EXR file or frame pattern (shot.####.exr, %04d, @@@@, $F4); PNG/TIFF/JPEG too.").with_check(_check_file_name),
         Param.str("view", "", doc="View (stereo eye) to read; empty: the hero (first) view."),
         Param.json("aovs", {}, doc="Role overrides: {role: channel | [channels] | layer prefix}, e.g. {\"depth\": \"depth.Z\"}.").with_check(_check_aovs),
         Param.str("depth_background", "auto", doc=DEPTH_BACKGROUND_DOC).with_check(_check_depth_background),
@@ -280,21 +354,28 @@ def _pixel_types(image: Image, names: list[str], pixel_type: str) -> dict[str, s
         Param.choice("srgb", "auto", ["auto", "on", "off"], doc="Encode to sRGB for display formats (auto: on for PNG/TIFF/JPEG, off for EXR)."),
         Param.choice("nonfinite", "replace", ["replace", "error", "keep"],
                      doc="NaN/inf in the output: replace (NaN -> 0, inf -> largest finite, with a warning), error, or keep."),
+        Param.bool("overwrite_input", False,
+                   doc="Allow writing over a file that a Read of the graph reads (refused by default: a source is never touched)."),
     ],
     category="io",
     uses_frame=_is_sequence,
     sink=True,
 )
 def write(ctx: Context, image: Image, *, file: str, channels: list[str], pixel_type: str, compression: str,
-          bits: int, srgb: str, nonfinite: str) -> Image:
+          bits: int, srgb: str, nonfinite: str, overwrite_input: bool) -> Image:
     """Write an image atomically (temp file + rename): never a half-written frame.
 
     EXR keeps channel names and the camera attributes; PNG/TIFF/JPEG (via
-    OpenImageIO) are sRGB-encoded, clipped to [0, 1].
+    OpenImageIO) are sRGB-encoded, clipped to [0, 1]. A failed write (a full
+    disk) is an error naming the file and the reason, and leaves a previous
+    file under the name untouched. Writing over the image's source file is
+    refused unless ``overwrite_input``.
     """
     if not file:
         raise InputError("Write: the 'file' knob is empty")
     path = _frame_file({"file": file}, ctx)
+    if not overwrite_input and image.meta.source and same_file(path, image.meta.source):
+        raise InputError(overwrite_message(path, image.meta.source, ctx.node or "Write"))
     names = _write_channels(image, channels)
     if not names:
         raise ChannelError(f"nothing to write: no channels among {channels}; channels present: {', '.join(image.names)}")

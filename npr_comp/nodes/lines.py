@@ -20,7 +20,8 @@ from ..errors import ChannelError, ParamError
 from ..image import Image
 from ..ops import edges as ops
 from ..ops import strokes as sops
-from ..registry import CAMERA, Context, Input, Param, node
+from ..registry import CAMERA, CheckFn, Context, Input, Param, node
+from ..ops.color import _finite_color
 from ._common import foreground_ids, get_depth, get_ids, get_normals, get_rgba, with_matte, with_rgba
 
 _CHANNEL_DOC = "Name of the output matte channel (added to the image; other channels pass through)."
@@ -35,10 +36,28 @@ _LOWER_DOC = ("Lower bound of V·N on the silhouette band (the seed's eq 22 band
               "below it, back-facing or flipped normals, are not silhouette; -1: every V·N up to the threshold.")
 
 
-def _check_lower(ctx: Context, lower: float, threshold: float, what: str) -> None:
-    if not lower < threshold:
-        raise ParamError(f"{ctx.node or 'node'}.{'lower' if what == 'threshold' else 'vn_lower'}: {lower} must be "
-                         f"below {what} ({threshold})")
+def _check_lower(lower: str, threshold: str) -> CheckFn:
+    """The node check (see :func:`~npr_comp.registry.node`'s ``checks``) that knob ``lower`` is below ``threshold``.
+
+    Run by ``validate`` as by the render, with the knob's JSON path.
+
+    Examples
+    --------
+    >>> _check_lower("vn_lower", "vn_threshold")({"vn_lower": 0.5, "vn_threshold": 0.15})
+    ['vn_lower: 0.5 must be below vn_threshold (0.15)']
+    """
+
+    def check(p: Mapping[str, Any]) -> list[str]:
+        if p[lower] < p[threshold]:
+            return []
+        return [f"{lower}: {p[lower]} must be below {threshold} ({p[threshold]})"]
+
+    check.__doc__ = f"{lower} < {threshold}"
+    check.__name__ = f"{lower}_below_{threshold}"
+    return check
+
+
+_VN_LOWER_CHECK = _check_lower("vn_lower", "vn_threshold")
 
 
 def _check_color_or_null(value: Any, label: str) -> Any:
@@ -211,11 +230,11 @@ def color_edges(ctx: Context, aovs: Image, *, threshold: float, operator: str, c
     produces=_makes("channel", beauty=False),
     category="lines",
     version=2,
+    checks=[_check_lower("lower", "threshold")],
 )
 def silhouette_edges(ctx: Context, aovs: Image, *, threshold: float, lower: float, softness: float, yfov: float,
                      channel: str) -> Image:
     """V·N silhouettes (eq 21–22): lower <= V·N <= threshold, with per-pixel view vectors from the camera or yfov."""
-    _check_lower(ctx, lower, threshold, "threshold")
     n = get_normals(aovs)
     return with_matte(aovs, channel, ops.silhouette_edges(n, _view(aovs, yfov), threshold=threshold,
                                                           softness=softness, lower=lower))
@@ -277,7 +296,7 @@ def _beauty_planes(img: Image) -> list[np.ndarray] | None:
     if not img.has_role("beauty"):
         return None
     names = img.role("beauty")
-    planes = [img[c] for c in names[:4]]
+    planes = [_finite_color(img[c]) for c in names[:4]]  # a render's NaN / inf pixels: finite
     if len(planes) == 2:
         planes.append(np.zeros(img.shape, np.float32))
     return planes
@@ -292,7 +311,9 @@ def _detect8(ctx: Context, img: Image, *, operator: str, depth_threshold: float,
              use_depth: bool, use_normal: bool, use_id: bool, use_vn: bool, vn_threshold: float, vn_lower: float,
              use_color: bool, color_threshold: float, yfov: float) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """:func:`detect_lines` with 0/255 uint8 masks (:func:`npr_comp.ops.edges._detect_lines8` on the image's AOVs)."""
-    _check_lower(ctx, vn_lower, vn_threshold, "vn_threshold")
+    bad = _VN_LOWER_CHECK({"vn_lower": vn_lower, "vn_threshold": vn_threshold})  # nodes checked it at validation
+    if bad:  # a direct caller of detect_lines
+        raise ParamError(f"{ctx.node or 'detect_lines'}.{bad[0]}")
     a = _aovs(ctx, img, use_vn, yfov)
     rgb = get_rgba(img)[..., :3] if use_color and img.has_role("beauty") else None
     zr = ops._Lazy(lambda: _depth_range(img)) if a["depth"] is not None else None
@@ -384,6 +405,7 @@ def _finish_rgba(img: Image, rgba: np.ndarray | None, channel: str, cov: np.ndar
     produces=_makes("channel"),
     category="lines",
     version=4,
+    checks=[_VN_LOWER_CHECK],
 )
 def outline(ctx: Context, image: Image, *, depth_threshold: float, normal_threshold: float, operator: str,
             use_depth: bool, use_normal: bool, use_id: bool, use_vn: bool, vn_threshold: float, vn_lower: float,
@@ -402,7 +424,6 @@ def outline(ctx: Context, image: Image, *, depth_threshold: float, normal_thresh
     :func:`npr_comp.ops.edges.outline`.
     """
     p = locals()
-    _check_lower(ctx, vn_lower, vn_threshold, "vn_threshold")
     icolor = _color(inner_color, f"{ctx.node or 'Outline'}.inner_color", color)
     a = _aovs(ctx, image, use_vn, yfov)
     knobs = {k: p[k] for k in _DETECT_KEYS if k not in ("yfov", "use_vn")}
@@ -583,6 +604,7 @@ def _source_mask(ctx: Context, img: Image, channel: str, p: Mapping[str, Any]) -
     produces=_makes("channel"),
     category="lines",
     version=2,
+    checks=[_VN_LOWER_CHECK],
 )
 def curvature_strokes(ctx: Context, image: Image, *, source: str, depth_threshold: float, normal_threshold: float,
                       operator: str, use_depth: bool, use_normal: bool, use_id: bool, use_vn: bool,

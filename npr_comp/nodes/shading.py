@@ -21,6 +21,7 @@ from ..errors import ChannelError, ParamError
 from ..image import Image
 from ..ops import shading as ops
 from ..ops.alpha import is_real_alpha
+from ..ops.color import _finite_color
 from ..ops.depth import AUTO_FAR, background_mask
 from ..ops.ramps import RAMP_FILTERS, Ramp, band_ramp, for_rows, parse_ramp, read_ramp, read_ramp2d
 from ..registry import CAMERA, Context, Input, Param, node
@@ -143,8 +144,15 @@ def light_in(ctx: Context, img: Image, direction: Sequence[float], space: str, l
         found = _header_light(img, light, target) if in_header else None
         if found is None and in_header:
             light_direction(img, None, light=light)  # raises: the header's lights have no direction
+        fitted = None if found is not None or in_header else fitted_light(img)
         if found is not None:
             v, have, what = found
+        elif fitted is not None:
+            v, have = fitted
+            what = "the light fitted to the render's shading"
+            ctx.warn_once("light", f"no light_direction knob and no npr:lights in the header; using the light fitted "
+                          f"to the render's diffuse shading (beauty over albedo): towards "
+                          f"{[round(float(x), 3) for x in v]} ({have} space)")
         else:
             v = np.asarray(DEFAULT_LIGHT, np.float64) / np.linalg.norm(DEFAULT_LIGHT)
             have, default = "camera", True
@@ -181,6 +189,29 @@ def light_in(ctx: Context, img: Image, direction: Sequence[float], space: str, l
         ctx.warn_once("light", f"no light_direction knob and no npr:lights in the header; using "
                       f"{list(DEFAULT_LIGHT)} (camera space)")
     return v.astype(np.float32)
+
+
+def fitted_light(img: Image) -> tuple[np.ndarray, str] | None:
+    """The directional light that explains the render's diffuse shading, in the normals' space, or None.
+
+    Needs the beauty, an albedo and normals (Blender's Combined, DiffCol and Normal passes):
+    :func:`~npr_comp.ops.derive.fit_directional_light` on luminance(beauty) / luminance(albedo).
+    Memoised per image. On the Blender fixture it lands within 5 degrees of the scene's sun (3.6 from the whole frame).
+    """
+    if not (img.has_role("beauty") and img.has_role("albedo") and img.has_role("normal")):
+        return None
+
+    def make() -> tuple[np.ndarray, str] | None:
+        from ..ops.derive import fit_directional_light
+
+        w = np.array([0.2126, 0.7152, 0.0722], np.float32)
+        b = img.role_stack("beauty", 3) @ w
+        a = img.role_stack("albedo", 3) @ w
+        n = np.stack(raw_normal_planes(img), axis=-1)
+        fit = fit_directional_light(b, a, n, valid=_surface_only(img, None) if img.has_role("depth") else None)
+        return None if fit is None else (fit.direction, normal_space_of(img))
+
+    return img.memo("fitted_light", make)
 
 
 def world_up(img: Image) -> tuple[str, str]:
@@ -387,7 +418,7 @@ def material_planes(ctx: Context, img: Image, source: str,
         names = img.role(source)
         if len(names) < 3 and source == "albedo":
             img.role_stack("albedo", 3)  # raises naming the channels
-        planes = img[names[0]], img[names[min(1, len(names) - 1)]], img[names[min(2, len(names) - 1)]]
+        planes = tuple(_finite_color(img[names[k]]) for k in (0, min(1, len(names) - 1), min(2, len(names) - 1)))
         a = coverage(img) if source == "beauty" else None
         if a is not None:  # a premultiplied beauty: its colour, not colour x coverage (finish applies the coverage)
             return img.memo("straight_beauty", lambda: _unpremultiply(planes, a))
@@ -432,8 +463,8 @@ def finish(img: Image, rgb: np.ndarray, surface: np.ndarray, *, background: Sequ
     beauty = None
     if background is None and img.has_role("beauty"):
         names = img.role("beauty")
-        beauty = [img[names[min(c, len(names) - 1)]] for c in range(3)]
-        alpha = img[names[3]] if len(names) >= 4 else None
+        beauty = [_finite_color(img[names[min(c, len(names) - 1)]]) for c in range(3)]  # NaN/inf: finite
+        alpha = _finite_color(img[names[3]]) if len(names) >= 4 else None
     real = coverage(img) if beauty is not None else None
     bg = None if background is None else [np.float32(x) for x in background]
     one = np.float32(1.0)
@@ -554,7 +585,7 @@ def cel_shade(ctx: Context, image: Image, *, light_direction: list[float], light
     bg = None
     if image.has_role("beauty"):
         names = image.role("beauty")
-        bg = tuple(image[names[min(c, len(names) - 1)]] for c in range(3))
+        bg = tuple(_finite_color(image[names[min(c, len(names) - 1)]]) for c in range(3))
     ops.cel_shade(planes, lv, r, filter=filter, texels=texels, aa_width=aa_width,
                   shadow=image[ch] if ch else None, material=mat, valid=surf, background=bg, out=rgb)
     return finish(image, rgb, surf, buffer=buf, rgb_done=bg is not None)
@@ -564,6 +595,7 @@ def _luminance_bands(ctx: Context, image: Image, ramp: Any, ramp_file: str, filt
                      aa_width: float, thresholds: list[float], levels: list[float], layer: str) -> Image:
     if not layer:
         rgb = image.role_stack("beauty", 3) if len(image.role("beauty")) >= 3 else np.repeat(image.role_stack("beauty", 1), 3, 2)
+        rgb = _finite_color(rgb)
     elif layer in ("albedo", "beauty"):
         rgb = image.role_stack(layer, 3)
     else:
@@ -605,7 +637,7 @@ def flat_colors(img: Image, source: str, id_colors: Any, color: Sequence[float])
         return np.ascontiguousarray(np.broadcast_to(np.asarray(color[:3], np.float32), (h, w, 3)))
     if id_colors is not None and not isinstance(id_colors, Mapping):
         raise ParamError("id_colors must be an object {id: [r, g, b]}")
-    ids = get_ids(img).round().astype(np.int64)
+    ids = ops._id_labels(get_ids(img))
     present = np.unique(ids)
     mapping = {int(k): v for k, v in (id_colors or {}).items()}
     lut_ids = present[present > 0]

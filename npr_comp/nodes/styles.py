@@ -9,7 +9,6 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ParamError
 from ..image import Image
 from ..ops import shading as sh
 from ..ops import styles as ops
@@ -74,6 +73,31 @@ def _rotate_light(image: Image, lv: np.ndarray, degrees: float) -> np.ndarray:
 # ---------------------------------------------------------------------------
 # Spawn
 # ---------------------------------------------------------------------------
+def _spawn_widths(p: Mapping[str, Any]) -> list[str]:
+    """levels not empty; edge_width < gradient / len(levels) with pseudo edges on the generated ramp; hatch_width < hatch_limit / hatch_lines with hatching.
+
+    The limits of :func:`npr_comp.ops.styles.soft_cel_ramp` (a pseudo edge
+    fits inside a gradient) and :func:`~npr_comp.ops.styles.hatch_ramp` (a
+    line fits inside the line spacing), checked at validation.
+    """
+    out = []
+    levels = p["levels"]
+    if not levels:
+        out.append("levels: give at least one band level")
+    custom = p["ramp"] is not None or bool(p["ramp_file"])
+    if levels and not custom and p["pseudo_edges"] and p["gradient"] > 0:
+        limit = 1.0 / len(levels) * p["gradient"]  # as soft_cel_ramp computes it
+        if not p["edge_width"] < limit:
+            out.append(f"edge_width: {p['edge_width']} must be below gradient / len(levels) = {limit:.4g} "
+                       f"(a pseudo edge inside a gradient; {len(levels)} levels, gradient {p['gradient']})")
+    if p["hatching"] != "none":
+        spacing = p["hatch_limit"] / p["hatch_lines"]  # as hatch_ramp computes it
+        if not p["hatch_width"] < spacing:
+            out.append(f"hatch_width: {p['hatch_width']} must be below hatch_limit / hatch_lines = {spacing:.4g} "
+                       f"(the line spacing; hatch_limit {p['hatch_limit']}, hatch_lines {p['hatch_lines']})")
+    return out
+
+
 @node(
     "Spawn",
     inputs=[Input("image", needs=("normal",), optional_needs=("albedo", "beauty", "depth", "shadow", CAMERA),
@@ -104,6 +128,7 @@ def _rotate_light(image: Image, lv: np.ndarray, degrees: float) -> np.ndarray:
     ],
     produces=("beauty",),
     category="styles",
+    checks=[_spawn_widths],
 )
 def spawn(ctx: Context, image: Image, *, light_direction: list[float], light_space: str, light: str,
           levels: list[float], gradient: float, pseudo_edges: bool, edge_width: float, edge_color: list[float],
@@ -111,8 +136,6 @@ def spawn(ctx: Context, image: Image, *, light_direction: list[float], light_spa
           hatch_angle: float, material: str, material_color: list[float], filter: str, aa_width: float,
           shadows: bool) -> Image:
     """McFarlane's Spawn style (Spindler et al.): soft cel shading with pseudo edges, optional ramp cross-hatching (§4.2.1, Fig. 46-47)."""
-    if not levels:
-        raise ParamError(f"{ctx.node}.levels: give at least one band level")
     planes, lv = shading_light(ctx, image, light_direction, light_space, light)  # N·L in the normals' space
     surf = surface_mask(image, planes)
     u = sh.n_dot(planes, lv)
@@ -135,7 +158,7 @@ def spawn(ctx: Context, image: Image, *, light_direction: list[float], light_spa
 # ---------------------------------------------------------------------------
 @node(
     "Hellboy",
-    inputs=[Input("image", needs=("normal",), optional_needs=("depth", "shadow", CAMERA),
+    inputs=[Input("image", needs=("normal",), optional_needs=("depth", "shadow", "albedo", "beauty", CAMERA),
                   doc="AOVs: normals (and depth, shadow mattes).")],
     params=[
         *light_params(NORMALS_SPACE_DOC),
@@ -223,7 +246,7 @@ def sin_city(ctx: Context, image: Image, *, mode: str, foreground_ids: list[floa
         ctx.warn_once("fg", "no foreground_ids knob and no npr:foregroundIds in the header: every object is foreground")
         fg = surf
     else:
-        fg = np.isin(ids.round().astype(np.int64), fg_list) & surf
+        fg = np.isin(sh._id_labels(ids), fg_list) & surf
     shade = None
     accent = accent_rgb = None
     aa = aa_width if filter == "aa" else 0.0
@@ -233,7 +256,7 @@ def sin_city(ctx: Context, image: Image, *, mode: str, foreground_ids: list[floa
         bw = filtered_ramp(band_ramp([threshold], [0.0, 1.0]), filter, 0)
         shade = np.array(sample_ramp(bw, u, aa_width=aa, valid=surf, channels=3)[..., 0])
         if accent_ids:
-            accent = np.isin(ids.round().astype(np.int64), [int(x) for x in accent_ids])
+            accent = np.isin(sh._id_labels(ids), [int(x) for x in accent_ids])
             tones = filtered_ramp(band_ramp([threshold], [0.3, 1.0]), filter, 0)
             accent_rgb = np.array(sample_ramp(tones, u, aa_width=aa, valid=surf, channels=3))
             mat = material_rgb(ctx, image, material, material_color)

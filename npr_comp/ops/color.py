@@ -13,6 +13,23 @@ from ..errors import ParamError
 
 __all__ = ["grade", "merge", "MERGE_OPERATIONS", "constant", "luminance", "shuffle_channels"]
 
+#: What a non-finite colour value becomes (:func:`_finite_color`): half float's largest finite value, so
+#: later arithmetic (premultiplying, merging, grading) stays finite too.
+_COLOR_MAX = 65504.0
+
+
+def _finite_color(a: np.ndarray) -> np.ndarray:
+    """A colour plane or stack with NaN -> 0 and +-inf -> +-65504 (finite values kept).
+
+    For beauty passes read by the nodes: a broken render's NaN or inf pixels would otherwise spread
+    through every later multiply (``inf x 0`` is NaN) and reach the written image. The array itself is
+    returned when it is already finite (no copy).
+    """
+    a = np.asarray(a, np.float32)
+    if np.isfinite(a).all():
+        return a
+    return np.nan_to_num(a, nan=0.0, posinf=_COLOR_MAX, neginf=-_COLOR_MAX)
+
 MERGE_OPERATIONS = ("over", "multiply", "screen", "plus", "min", "max", "mix")
 
 

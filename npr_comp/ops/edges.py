@@ -1432,7 +1432,11 @@ def _cov_exact(shape: tuple[int, int], xs: np.ndarray, ys: np.ndarray, we: np.nd
         d, lab = cv2.distanceTransformWithLabels(src, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_PIXEL)
         half = np.concatenate([[0.0], we / 2.0 + 0.5]).astype(np.float32)  # labels are 1.. in raster order
         cov = np.clip(half[lab] - d, 0.0, 1.0).astype(np.float32)
-    if binary:
+    if cov.size <= _TINY:  # OpenCV reads arrays of <= 4 elements as scalars (a 1x1 or 2x2 frame's box)
+        on = (cov >= np.float32(0.5)) if binary else (cov > np.float32(0.0))
+        yy, xx = np.nonzero(on)
+        pts = np.stack([xx, yy], -1).astype(np.int32) if yy.size else None
+    elif binary:
         pts = cv2.findNonZero(cv2.compare(cov, 0.5, cv2.CMP_GE))
     else:
         pts = cv2.findNonZero(cv2.compare(cov, 0.0, cv2.CMP_GT))

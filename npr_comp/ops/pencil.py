@@ -369,7 +369,7 @@ def hatch_angles(normals: np.ndarray | None, shape: Sequence[int] | None = None,
         if sigma > 0:
             jxx, jyy, jxy = (cv2.GaussianBlur(a, (0, 0), sigma) for a in (jxx, jyy, jxy))
         dx = cv2.subtract(jxx, jyy)  # doubled angle of the dominant eigenvector: (jxx - jyy, 2 jxy)
-        dy = cv2.multiply(jxy, 2.0)
+        dy = np.multiply(jxy, np.float32(2.0))  # not cv2.multiply(jxy, 2.0): a 1x1 array against a scalar gives 4x1
         mag = cv2.magnitude(dx, dy)
         tr = cv2.add(jxx, jyy)
         coh = np.zeros_like(tr)

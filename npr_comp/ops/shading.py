@@ -57,6 +57,46 @@ def _planes(normals: Any, name: str = "normals") -> tuple[np.ndarray, np.ndarray
     return n[..., 0], n[..., 1], n[..., 2]
 
 
+def _direction_dot(nx: np.ndarray, ny: np.ndarray, nz: np.ndarray, v0: Any, v1: Any, v2: Any,
+                   out: np.ndarray | None = None) -> np.ndarray:
+    """``N̂ · v`` with the normal taken as a direction: ``N / |N|``, overflow-free, no RuntimeWarning.
+
+    ``(N · v) / |N|``; where ``|N|²`` overflows or underflows float32 (a huge
+    finite normal such as ``3e38``, or a tiny one) the normal is first scaled
+    by its largest component, so it gives its direction's dot product instead
+    of ``inf``. A zero, NaN or infinite-length normal is invalid: NaN
+    (callers turn NaN into "no light": the darkest band, no highlight).
+    ``v0..v2`` are the (unit) vector's components, scalars or planes
+    broadcastable to the normals. Elementwise, so strips computed separately
+    agree bit for bit with the whole frame.
+    """
+    with np.errstate(invalid="ignore", over="ignore", under="ignore", divide="ignore"):
+        d = np.multiply(nx, v0, out=out) if out is not None else np.multiply(nx, v0, dtype=np.float32)
+        d += ny * v1
+        d += nz * v2
+        l2 = nx * nx
+        l2 += ny * ny
+        l2 += nz * nz
+        # zero and NaN normals come out NaN by themselves (0 / 0, NaN); overflowed (huge or infinite) and
+        # underflowed (tiny: |N|² below 1e-30, or 0 with N·v not, which divides to inf) lengths are redone scaled
+        bad = l2 < np.float32(1e-30)
+        bad &= l2 > 0
+        bad |= l2 == np.float32(np.inf)
+        np.sqrt(l2, out=l2)
+        d /= l2
+        bad |= np.isinf(d)
+        if bad.any():
+            bx, by, bz = (np.broadcast_to(c, d.shape)[bad] for c in (nx, ny, nz))
+            m = np.maximum(np.maximum(np.abs(bx), np.abs(by)), np.abs(bz))  # NaN propagates: invalid
+            ok = (m > 0) & (m < np.inf)
+            m = np.where(ok, m, np.float32(np.nan))
+            sx, sy, sz = bx / m, by / m, bz / m
+            ln = np.sqrt(sx * sx + sy * sy + sz * sz)  # in [1, sqrt 3]
+            w = [np.broadcast_to(np.asarray(c, np.float32), d.shape)[bad] for c in (v0, v1, v2)]
+            d[bad] = (sx * w[0] + sy * w[1] + sz * w[2]) / ln
+    return d
+
+
 def _unit(v: Sequence[float], name: str) -> np.ndarray:
     a = np.asarray(v, np.float64).ravel()
     if a.shape != (3,) or not np.all(np.isfinite(a)) or not np.linalg.norm(a) > 0:
@@ -82,35 +122,31 @@ def n_dot(normals: Any, v: Any) -> np.ndarray:
     Returns
     -------
     ndarray
-        ``(H, W)`` float32; NaN where a normal is NaN (or an infinite
-        component meets a zero one), without a RuntimeWarning.
+        ``(H, W)`` float32: ``N / |N| · v``, the normals taken as directions
+        (normalised here, overflow-free: a normal of ``3e38`` gives its
+        direction's dot product); NaN where a normal is invalid (zero, NaN
+        or infinite length), without a RuntimeWarning.
 
     Examples
     --------
-    >>> n = np.zeros((1, 2, 3), np.float32); n[..., 2] = 1
-    >>> n_dot(n, (0, 0, 2)).tolist()
-    [[1.0, 1.0]]
+    >>> n = np.zeros((1, 3, 3), np.float32); n[..., 2] = 1; n[0, 1] = 3e38; n[0, 2] = 0
+    >>> [round(float(x), 4) for x in n_dot(n, (0, 0, 2))[0]]   # unit, huge (1,1,1)-ish, zero (invalid)
+    [1.0, 0.5774, nan]
     """
     nx, ny, nz = _planes(normals)
     va = np.asarray(v)
-    with np.errstate(invalid="ignore", over="ignore"):  # inf normals: NaN (documented), no warning
-        if va.ndim == 3:
-            vx, vy, vz = _planes(va, "v")
-            out = nx * vx
-            out += ny * vy
-            out += nz * vz
-            return out
-        lv = _unit(v, "direction")
-        out = nx * lv[0]
-        out += ny * lv[1]
-        out += nz * lv[2]
-        return out
+    if va.ndim == 3:
+        vx, vy, vz = _planes(va, "v")
+        return _direction_dot(nx, ny, nz, vx, vy, vz)
+    lv = _unit(v, "direction")
+    return _direction_dot(nx, ny, nz, lv[0], lv[1], lv[2])
 
 
 def lambert(normals: Any, light: Sequence[float]) -> np.ndarray:
     """``max(L · N, 0)``, the Painter's texture coordinate (§3.2, eq 4 and Fig. 15).
 
-    NaN normals give 0. Normals are used as given (unit length expected).
+    Invalid normals (zero, NaN or infinite length) give 0; others are
+    normalised (:func:`n_dot`).
 
     Parameters
     ----------
@@ -306,9 +342,7 @@ def cel_shade(
 
     def _strip(r0: int, r1: int) -> None:
         us = u[r0:r1]
-        np.multiply(nx[r0:r1], l0, out=us)
-        us += ny[r0:r1] * l1
-        us += nz[r0:r1] * l2
+        _direction_dot(nx[r0:r1], ny[r0:r1], nz[r0:r1], l0, l1, l2, out=us)  # the same float32 L·N as n_dot
         if sh is not None:  # visibility in [0, 1]; NaN counts as occluded (fmax(NaN, 0) = 0)
             us *= np.fmin(np.fmax(sh[r0:r1], np.float32(0.0)), np.float32(1.0))
         ix = comp.index(us, idx[r0:r1])
@@ -536,6 +570,17 @@ def specular_term(rv: np.ndarray, shininess: float) -> np.ndarray:
     return np.power(np.minimum(r, 1.0), np.float32(shininess)).astype(np.float32)
 
 
+_ID_MAX = float(2**62)
+
+
+def _id_labels(ids: np.ndarray) -> np.ndarray:
+    """Float object ids as int64 labels without a RuntimeWarning: rounded; NaN and +-inf are 0 (no object) and
+    finite values beyond +-2**62 (no real id; ``3e38`` does not fit an int64) are clipped to it."""
+    a = np.asarray(ids, np.float64)
+    a = np.where(np.isfinite(a), np.clip(np.rint(a), -_ID_MAX, _ID_MAX), 0.0)
+    return a.astype(np.int64)
+
+
 def label_ids(labels: np.ndarray) -> np.ndarray:
     """The positive integer labels present in an ``(H, W)`` int array, sorted (a bincount, not a sort)."""
     lab = np.asarray(labels)
@@ -609,7 +654,7 @@ def object_view_vectors(
     p = np.asarray(positions, np.float32)
     if p.ndim != 3 or p.shape[2] != 3:
         raise ParamError(f"positions must be (H, W, 3), got shape {p.shape}")
-    ids_i = np.nan_to_num(np.asarray(ids, np.float64), nan=0.0).round().astype(np.int64)
+    ids_i = _id_labels(ids)
     if ids_i.shape != p.shape[:2]:
         raise ParamError(f"ids must be {p.shape[:2]}, got {ids_i.shape}")
     good = np.all(np.isfinite(p), axis=-1) & (ids_i > 0)

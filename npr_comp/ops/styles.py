@@ -14,6 +14,7 @@ import cv2
 import numpy as np
 
 from ..errors import ParamError
+from .color import _COLOR_MAX, _finite_color
 from .ramps import Ramp, _color4, filtered_ramp, sample_ramp
 
 __all__ = [
@@ -279,11 +280,23 @@ def spawn(
         dark = u < np.float32(hatch_limit * 0.5)
         h1 = np.where(dark, np.minimum(h1, h2), h1)
     # iso-lines need a varying L·N: a flat face (constant L·N) gets no hatching instead of a solid ink fill
-    gy, gx = np.gradient(np.where(surf, u, np.float32(0.0)))
-    flat = np.hypot(gx, gy) < 1e-4
+    flat = _gradient_magnitude(np.where(surf, u, np.float32(0.0))) < 1e-4
     h1[flat] = 1.0
     rgb *= h1[..., None]
     return rgb
+
+
+def _gradient_magnitude(a: np.ndarray) -> np.ndarray:
+    """``|∇a|`` per pixel (central differences, one-sided at the borders) as float32, for any size.
+
+    ``np.gradient`` needs two samples along an axis: an axis of one pixel
+    (a 1×N or N×1 image) has no variation along it, derivative 0. Non-finite
+    values give NaN or inf there, without a RuntimeWarning.
+    """
+    a = np.asarray(a, np.float32)
+    with np.errstate(invalid="ignore", over="ignore"):
+        g = [np.gradient(a, axis=ax) if a.shape[ax] >= 2 else np.zeros(a.shape, np.float32) for ax in (0, 1)]
+        return np.hypot(g[1], g[0]).astype(np.float32, copy=False)
 
 
 def _limit_pseudo_edges(rgb: np.ndarray, u: np.ndarray, surf: np.ndarray, ramp: Ramp, levels: Sequence[Any],
@@ -302,8 +315,7 @@ def _limit_pseudo_edges(rgb: np.ndarray, u: np.ndarray, surf: np.ndarray, ramp: 
     near = surf & (d < np.float32(edge_width))  # pixels an edge (or its anti-aliasing) may touch
     if not near.any():
         return
-    gy, gx = np.gradient(np.where(surf, u, np.float32(0.0)))
-    reach = np.hypot(gx, gy).astype(np.float32) * np.float32(0.5 * max_px)  # L·N span of max_px / 2 pixels
+    reach = _gradient_magnitude(np.where(surf, u, np.float32(0.0))) * np.float32(0.5 * max_px)  # L·N span of max_px / 2 px
     cut = near & (d >= reach)  # (a constant L·N, reach 0, keeps no edge at all)
     if cut.any():
         plain = filtered_ramp(soft_cel_ramp(levels, gradient=gradient, pseudo_edges=False), filter, 0)
@@ -316,7 +328,8 @@ def hellboy(intensity: np.ndarray, threshold: float = 0.25) -> np.ndarray:
     Parameters
     ----------
     intensity : ndarray
-        ``i = L·N`` (eq 24), float, any shape; NaN counts as dark.
+        ``i = L·N`` (eq 24), float, any shape; NaN counts as dark; clipped
+        to [-1, 1] (a cosine), so the result is finite for any input.
     threshold : float
         ``a``.
 
@@ -330,7 +343,9 @@ def hellboy(intensity: np.ndarray, threshold: float = 0.25) -> np.ndarray:
     >>> hellboy(np.array([0.1, 0.25, 0.5, 1.0]), 0.25).tolist()
     [0.0, 0.765625, 0.8125, 1.0]
     """
-    i = np.asarray(intensity, np.float32)
+    # an intensity is a cosine: clipped to [-1, 1] (an overflowed L·N of +-inf or 3e38 gives 1 or black, never
+    # inf; NaN stays NaN, which is dark), so the output is always finite
+    i = np.clip(np.asarray(intensity, np.float32), np.float32(-1.0), np.float32(1.0))
     lit = i >= np.float32(threshold)
     h = i * np.float32(0.5)
     return np.where(lit, h * h + np.float32(0.75), np.float32(0.0)).astype(np.float32)
@@ -451,7 +466,8 @@ def stylistic_shadows(rgb: np.ndarray, shadow: np.ndarray, foreground: np.ndarra
     Parameters
     ----------
     rgb : ndarray
-        ``(H, W, 3)`` float32 the styled image, linear, in [0, 1].
+        ``(H, W, 3)`` float32 the styled image, linear, in [0, 1] (NaN is 0,
+        values are clipped to ``+-65504``: the result is finite).
     shadow : ndarray
         ``(H, W)`` float32 visibility, 1 lit, 0 in shadow (clipped to [0, 1];
         NaN counts as occluded, 0).
@@ -478,7 +494,8 @@ def stylistic_shadows(rgb: np.ndarray, shadow: np.ndarray, foreground: np.ndarra
     >>> [[round(float(v), 3) for v in px] for px in half[0]]   # half-way to red; not a surface: unchanged
     [[1.0, 0.5, 0.5], [0.2, 0.2, 0.2]]
     """
-    rgb = np.asarray(rgb, np.float32)
+    # NaN / inf / huge colours: 0 / +-65504 (clipped), so the blend stays finite
+    rgb = np.clip(_finite_color(np.asarray(rgb, np.float32)), np.float32(-_COLOR_MAX), np.float32(_COLOR_MAX))
     if rgb.ndim != 3 or rgb.shape[2] != 3:
         raise ParamError(f"rgb must be (H, W, 3), got shape {rgb.shape}")
     s = 1.0 - np.clip(np.nan_to_num(np.asarray(shadow, np.float32), nan=0.0), 0.0, 1.0)  # NaN: occluded
