@@ -192,8 +192,8 @@ def test_brown_ink_and_output_range(spheres):
 def test_bad_knobs_name_the_node(spheres):
     with pytest.raises(GraphError, match=r"nodes\.ink\.params\.lights_by_id"):  # caught at validation now
         graph(spheres, ink={"lights_by_id": {"x": [0, 0, 1]}})
-    with pytest.raises(NodeError, match="one value more"):
-        Evaluator(graph(spheres, ink={"light": [0, 0, 1], "levels": [1.0, 0.5]})).evaluate(frame=1)
+    with pytest.raises(GraphError, match=r"nodes\.ink\.params\.levels: 3 thresholds make 4 intervals, got 2"):
+        graph(spheres, ink={"light": [0, 0, 1], "levels": [1.0, 0.5]})  # a cross-knob rule: caught by validate
 
 
 def test_shipped_graph_runs_on_a_sphere_sequence(spheres, tmp_path):
@@ -235,5 +235,5 @@ def test_lower_knob_keeps_flipped_normals_paper(tmp_path):
     assert (out["ink.lines"][sphere] > 0.99).all()
     old = Evaluator(graph(str(tmp_path / "flipped.exr"), ink={**knobs, "lower": -1.0})).evaluate()["ink"]
     assert (old["ink.lines"][sphere] < 0.5).mean() > 0.9  # without the bound: inked nearly all over
-    with pytest.raises(NodeError, match="lower"):
-        Evaluator(graph(str(tmp_path / "flipped.exr"), ink={**knobs, "threshold": 0.2, "lower": 0.3})).evaluate()
+    with pytest.raises(GraphError, match=r"nodes\.ink\.params\.lower: 0.3 must be at most threshold"):
+        graph(str(tmp_path / "flipped.exr"), ink={**knobs, "threshold": 0.2, "lower": 0.3})

@@ -282,6 +282,7 @@ REFUSED_AT_DEFAULTS = {
     ("Outline", "vn_lower", "max"): "vn_lower: 0.9999 must be below vn_threshold",
     ("CurvatureStrokes", "vn_lower", "max"): "vn_lower: 0.9999 must be below vn_threshold",
     ("SilhouetteEdges", "lower", "max"): "lower: 0.9999 must be below threshold",
+    ("InkWash", "lower", "max"): "lower: 1.0 must be at most threshold",
 }
 #: Extremes too slow to render in a unit test (what they would show is only that they are slow).
 TOO_SLOW = {
@@ -290,10 +291,7 @@ TOO_SLOW = {
     ("Pencil", "texture_size", "max"): "a 2048 px texture: ~1 min",
 }
 #: Render-time-only refusals still in files outside this change (issue #14, item 10), failing until fixed.
-KNOWN_RUN_ONLY = {
-    ("InkWash", "lower", "max"): "nodes/ink.py: lower <= threshold is checked only at render time",
-    ("XuanPaper", "fibre_curl", "max"): "nodes/ink.py: advertised max 6.2832 is above the op's 2*pi",
-}
+KNOWN_RUN_ONLY: dict[tuple[str, str, str], str] = {}
 
 
 def _extremes() -> list[Any]:
@@ -359,3 +357,15 @@ def test_every_advertised_knob_extreme_validates_and_renders(op, knob, bound, se
         evaluate(g, frame=1)
     except NprError as err:  # a refusal at render time that validation did not give
         raise AssertionError(f"{op}.{knob}={value}: validate accepts it, the render refuses it: {err}") from None
+
+
+@pytest.mark.parametrize("op, params, problem", [
+    ("InkWash", {"thresholds": [0.5, 0.3, 0.8]}, "thresholds: [0.5, 0.3, 0.8] must increase"),
+    ("InkWash", {"levels": [1.0, 0.5]}, "levels: 3 thresholds make 4 intervals, got 2 levels"),
+    ("CelShade", {"thresholds": [0.2, 0.6], "levels": [0.1, 0.5]}, "levels: 2 thresholds make 3 bands, got 2 levels"),
+    ("Write", {"file": "o.png", "bits": 32}, "bits: .png takes 8, 16 bits, got 32"),
+])
+def test_more_cross_knob_rules_run_in_validate(op, params, problem):
+    nt = registry()[op]
+    got = nt.check_params(nt.resolve_params({}) | params, f"nodes.x.params.")
+    assert got == [f"nodes.x.params.{problem}"], got

@@ -191,7 +191,8 @@ def test_liquid_without_backdepth_renders_without_thin_regions(tmp_path, caplog)
 def test_no_header_light_falls_back_with_a_warning(tmp_path, caplog):
     write_shot(tmp_path, lights=False)
     img = read_aovs(str(tmp_path / "shot.0001.exr"))
-    out = run("CelShade", img)
+    with caplog.at_level("WARNING", logger="npr_comp"):  # (the CLI's logger does not propagate to the root)
+        out = run("CelShade", img)
     assert np.isfinite(rgb(out)).all()
     assert "no light_direction knob" in caplog.text
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 from collections import OrderedDict
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -78,7 +79,7 @@ def _scan_fibres(lum: np.ndarray) -> np.ndarray:
                     doc="Median fibre length (varies ±35 %)."),
         Param.float("fibre_width", 1.0, min=0.05, max=64.0, unit="px", pixel_sized=True,
                     doc="Median fibre width (varies ±40 %); thinner than a pixel draws fainter."),
-        Param.float("fibre_curl", 0.6, min=0.0, max=6.2832, unit="rad", doc="Spread of a fibre's total bend (0: straight)."),
+        Param.float("fibre_curl", 0.6, min=0.0, max=2 * math.pi, unit="rad", doc="Spread of a fibre's total bend (0: straight)."),
         Param.float("fibre_contrast", 0.08, min=-1.0, max=1.0,
                     doc="How much a fibre darkens the paper (negative: lighter fibres)."),
         Param.float("clouds", 0.035, min=0.0, max=1.0, doc="Amplitude of the low-frequency cloudiness (relative std)."),
@@ -285,6 +286,19 @@ def _resolve_lights(ctx: Context, img: Image, camera_normals: bool, light: list[
 _INK_DOC = "Ink tone: black or brown pine-soot ink, or custom (ink_color)."
 
 
+def _ink_checks(p: Mapping[str, Any]) -> list[str]:
+    """Cross-knob rules of InkWash, run by validate as by the render."""
+    out = []
+    if not p["lower"] <= p["threshold"]:
+        out.append(f"lower: {p['lower']} must be at most threshold ({p['threshold']})")
+    t, lv = p["thresholds"], p["levels"]
+    if any(b <= a for a, b in zip(t, t[1:])):
+        out.append(f"thresholds: {t} must increase")
+    if len(lv) != len(t) + 1:
+        out.append(f"levels: {len(t)} thresholds make {len(t) + 1} intervals, got {len(lv)} levels")
+    return out
+
+
 @node(
     "InkWash",
     inputs=[
@@ -350,6 +364,7 @@ _INK_DOC = "Ink tone: black or brown pine-soot ink, or custom (ink_color)."
     ],
     produces=("beauty",),
     category="ink",
+    checks=[_ink_checks],
     version=2,
 )
 def ink_wash(ctx: Context, image: Image, paper: Image | None, *, light: list[float], light_space: str,
@@ -369,8 +384,6 @@ def ink_wash(ctx: Context, image: Image, paper: Image | None, *, light: list[flo
     × interior × paper, in black or brown ink; ink bleeding along the
     paper's fibres as an extension. Writes R,G,B,A (opaque).
     """
-    if not lower <= threshold:
-        raise ParamError(f"{ctx.node or 'InkWash'}.lower: {lower} must be at most threshold ({threshold})")
     shape = image.shape
     cam = image.meta.camera
     world_no_cam = image.meta.normal_space == "world" and (cam is None or cam.world_to_camera is None)

@@ -340,6 +340,15 @@ def _pixel_types(image: Image, names: list[str], pixel_type: str) -> dict[str, s
     return {n: "uint" if n in ids else "float" if n in floats else "half" for n in names}
 
 
+def _write_bits(p: Mapping[str, Any]) -> list[str]:
+    """The bit depth the file's format takes (PNG 8/16, TIFF 8/16/32, JPEG 8; EXR ignores bits)."""
+    ext = os.path.splitext(p["file"])[1].lower()
+    if not p["bits"] or ext not in FORMATS or ext in EXR_EXTS:
+        return []
+    allowed = FORMATS[ext][0]
+    return [] if p["bits"] in allowed else [f"bits: {ext} takes {', '.join(map(str, allowed))} bits, got {p['bits']}"]
+
+
 @node(
     "Write",
     inputs=[Input("image", needs=_write_needs, passthrough=False, doc="Image to write.")],
@@ -360,6 +369,7 @@ def _pixel_types(image: Image, names: list[str], pixel_type: str) -> dict[str, s
     category="io",
     uses_frame=_is_sequence,
     sink=True,
+    checks=[_write_bits],
 )
 def write(ctx: Context, image: Image, *, file: str, channels: list[str], pixel_type: str, compression: str,
           bits: int, srgb: str, nonfinite: str, overwrite_input: bool) -> Image:

@@ -536,6 +536,14 @@ def _cel_needs(p: Mapping[str, Any]) -> list[str]:
     return []
 
 
+def _cel_levels(p: Mapping[str, Any]) -> list[str]:
+    """Luminance bands: as many levels as the thresholds make bands (or none, for the default)."""
+    n = len(p["thresholds"]) + 1
+    if p["levels"] and len(p["levels"]) != n:
+        return [f"levels: {len(p['thresholds'])} thresholds make {n} bands, got {len(p['levels'])} levels"]
+    return []
+
+
 @node(
     "CelShade",
     inputs=[Input("image", needs=_cel_needs, optional_needs=("normal", "beauty", "albedo", "depth", "shadow", CAMERA),
@@ -560,6 +568,7 @@ def _cel_needs(p: Mapping[str, Any]) -> list[str]:
     ],
     produces=("beauty",),
     category="shading",
+    checks=[_cel_levels],
     version=1,
 )
 def cel_shade(ctx: Context, image: Image, *, light_direction: list[float], light_space: str, light: str,
@@ -601,8 +610,6 @@ def _luminance_bands(ctx: Context, image: Image, ramp: Any, ramp_file: str, filt
     else:
         rgb = image.stack([f"{layer}.R", f"{layer}.G", f"{layer}.B"])
     n = len(thresholds) + 1
-    if levels and len(levels) != n:
-        raise ParamError(f"{ctx.node}.levels: {len(thresholds)} thresholds make {n} bands, got {len(levels)} levels")
     edges = [0.0, *thresholds, 1.0]
     lv = levels or [(a + b) / 2 for a, b in zip(edges, edges[1:])]
     r = load_ramp(ctx, ramp, ramp_file, band_ramp(thresholds, lv))
