@@ -291,7 +291,8 @@ class Graph:
                     problems.append(str(e))
                     knobs_ok = False
             if knobs_ok:  # the node's cross-knob checks, on the knobs as the render will resolve them
-                problems += nt.check_params({**nt.resolved_defaults(), **given}, f"{where}.params.")
+                problems += nt.check_params({**nt.resolved_defaults(), **given}, f"{where}.params.",
+                                            connected=spec.inputs)
             sized = nt.pixel_params
             for i, k in enumerate(spec.absolute_pixels):
                 if k not in sized:

@@ -538,13 +538,16 @@ class NodeType:
         """Every knob's default, checked and normalised (as :meth:`resolve_params` with nothing given)."""
         return {p.name: p.check(p.default, f"{self.name}.{p.name}") for p in self.params}
 
-    def check_params(self, params: Mapping[str, Any], where: str = "") -> list[str]:
+    def check_params(self, params: Mapping[str, Any], where: str = "",
+                     connected: Iterable[str] | None = None) -> list[str]:
         """Problems the node's cross-knob checks find in resolved params (empty: none).
 
         Each check returns (or raises, as a :class:`ParamError`) messages that
         start with the knob they are about (``"edge_width: 0.2 must be ..."``);
         they are prefixed with ``where`` (``"nodes.spawn.params."``, default
-        ``"<Op>."``), so each problem carries its JSON path.
+        ``"<Op>."``), so each problem carries its JSON path. A check taking a
+        second argument also gets the names of the connected inputs
+        (``connected``; skipped when that is None).
 
         Examples
         --------
@@ -558,8 +561,11 @@ class NodeType:
         prefix = where or f"{self.name}."
         out: list[str] = []
         for fn in self.checks:
+            wants_inputs = len(inspect.signature(fn).parameters) > 1  # fn(params, connected input names)
+            if wants_inputs and connected is None:
+                continue  # a rule about connections: the graph runs it (Graph.problems), knowing them
             try:
-                found = list(fn(params) or ())
+                found = list((fn(params, set(connected or ())) if wants_inputs else fn(params)) or ())
             except ParamError as e:
                 found = [str(e)]
             out += [f"{prefix}{m}" for m in found]

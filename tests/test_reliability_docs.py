@@ -19,6 +19,7 @@ from typing import Any
 
 import pytest
 
+from npr_comp.image import ROLES
 from npr_comp.cli import main
 from npr_comp.errors import GraphError, InputError, NprError, ParamError
 from npr_comp.evaluate import evaluate
@@ -364,8 +365,25 @@ def test_every_advertised_knob_extreme_validates_and_renders(op, knob, bound, se
     ("InkWash", {"levels": [1.0, 0.5]}, "levels: 3 thresholds make 4 intervals, got 2 levels"),
     ("CelShade", {"thresholds": [0.2, 0.6], "levels": [0.1, 0.5]}, "levels: 2 thresholds make 3 bands, got 2 levels"),
     ("Write", {"file": "o.png", "bits": 32}, "bits: .png takes 8, 16 bits, got 32"),
+    ("Smoke", {"center": [0.5]}, "center: needs 2 numbers (x, y), got 1"),
+    ("Smoke", {"spread": [0.1, 0.1]}, "spread: needs 3 numbers (x, y, z), got 2"),
+    ("Smoke", {"color_texture": "c.png"}, "normal_texture: give both normal_texture and color_texture, or neither"),
+    ("Shuffle", {"mapping": {"R": [1]}}, "mapping.R: expected an input channel name or a number, got [1]"),
+    ("Shuffle", {"roles": {"colour": "R"}}, "roles.colour: unknown role; roles: " + ", ".join(ROLES)),
 ])
 def test_more_cross_knob_rules_run_in_validate(op, params, problem):
     nt = registry()[op]
     got = nt.check_params(nt.resolve_params({}) | params, f"nodes.x.params.")
     assert got == [f"nodes.x.params.{problem}"], got
+
+
+def test_rules_about_connections_run_in_validate():
+    """ContactSheet's captions must not outnumber its connected panels: validate knows the connections."""
+    doc = {"version": 1, "nodes": {
+        "c": {"op": "Constant", "params": {"width": 8, "height": 8}},
+        "s": {"op": "ContactSheet", "inputs": {"image0": "c", "image1": "c"}, "params": {"labels": ["a", "b", "c"]}},
+    }, "outputs": {"m": "s"}}
+    with pytest.raises(GraphError, match=r"nodes\.s\.params\.labels: 3 captions for 2 connected panels"):
+        Graph.from_dict(doc)
+    doc["nodes"]["s"]["params"]["labels"] = ["a", "b"]
+    assert evaluate(Graph.from_dict(doc), ["s"])["s"].shape[0] > 8

@@ -466,3 +466,20 @@ def test_remove_stale_temps_keeps_live_and_foreign_files(tmp_path):
         k.write_bytes(b"x")
     assert remove_stale_temps(tmp_path, force=True) == [str(stale)]
     assert sorted(os.listdir(tmp_path)) == sorted([stale_dir.name] + [k.name for k in keep])
+
+
+def test_script_cont_exits_3_when_frames_were_skipped(tmp_path, capsys):
+    """``npr-comp script --cont`` reports a partial success like ``npr-comp run --skip-bad-frames``."""
+    from npr_comp.cli import main
+    from npr_comp.testing import write_sphere_sequence
+
+    seq = write_sphere_sequence(tmp_path / "seq", [1, 2])
+    comp = tmp_path / "comp.py"
+    comp.write_text(
+        "from npr_comp import script as nuke\n"
+        f"nuke.createNode('Read', 'name read file {seq}')\n"
+        "nuke.createNode('Outline', 'name o')\n"
+        f"nuke.createNode('Write', 'name w file {tmp_path / 'o.####.png'}')\n")
+    assert main(["script", str(comp), "-X", "w", "-F", "1-3", "--cont", "-q"]) == 3  # frame 3 is missing
+    assert "skipped 1 bad frame(s): 3" in capsys.readouterr().err
+    assert main(["script", str(comp), "-X", "w", "-F", "1-2", "--cont", "-q"]) == 0

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from ..errors import InputError, NprError, ParamError
 from ..graph import _ref_node
-from .run import add_graph_overrides, apply_overrides
+from .run import EXIT_PARTIAL, add_graph_overrides, apply_overrides
 
 NAME = "script"
 HELP = "Run a Nuke-style Python script (like nuke -t); -X WRITE renders that Write over -F RANGE."
@@ -123,6 +123,6 @@ def main(args: argparse.Namespace) -> int:
             raise ScriptError(f"-x: {path}'s graph has no outputs (no Write node)")
     else:
         writes = run._writes(args.execute)
-    _execute(run.graph(), writes, _frames(run.graph(), args.frames or None, None, 1),
-             skip_bad_frames=args.skip_bad_frames, jobs=args.jobs, quiet=args.quiet)
-    return 0
+    report = _execute(run.graph(), writes, _frames(run.graph(), args.frames or None, None, 1),
+                      skip_bad_frames=args.skip_bad_frames, jobs=args.jobs, quiet=args.quiet)
+    return EXIT_PARTIAL if report.skipped else 0  # as npr-comp run: frames skipped with --cont

@@ -18,6 +18,27 @@ def _shuffle_sources(params: Mapping[str, Any]) -> list[str]:
     return [v for v in (params["mapping"] or {}).values() if isinstance(v, str)]
 
 
+def _shuffle_checks(p: Mapping[str, Any]) -> list[str]:
+    """Shuffle's mapping and roles have the documented shapes (run by validate as by the render)."""
+    out = []
+    m, roles = p["mapping"], p["roles"]
+    if m is not None and not isinstance(m, Mapping):
+        out.append("mapping: must be an object {output channel: input channel or number}")
+    elif m:
+        for k, v in m.items():
+            if isinstance(v, bool) or not isinstance(v, (str, int, float)):
+                out.append(f"mapping.{k}: expected an input channel name or a number, got {v!r}")
+    if roles is not None and not isinstance(roles, Mapping):
+        out.append("roles: must be an object {role: [channels]}")
+    elif roles:
+        for r, chans in roles.items():
+            if r not in ROLES:
+                out.append(f"roles.{r}: unknown role; roles: {', '.join(ROLES)}")
+            elif not (isinstance(chans, str) or (isinstance(chans, list) and all(isinstance(c, str) for c in chans))):
+                out.append(f"roles.{r}: expected a channel name or a list of names, got {chans!r}")
+    return out
+
+
 @node(
     "Shuffle",
     inputs=[Input("image", needs=_shuffle_sources, doc="Image whose channels are rearranged.")],
@@ -27,6 +48,7 @@ def _shuffle_sources(params: Mapping[str, Any]) -> list[str]:
         Param.json("roles", {}, doc="Roles to set on the output: {role: [channels]}."),
     ],
     category="channels",
+    checks=[_shuffle_checks],
 )
 def shuffle(ctx: Context, image: Image, *, mapping: Any, keep: bool, roles: Any) -> Image:
     """Rearrange channels: copy, rename or set constants (Nuke's Shuffle)."""

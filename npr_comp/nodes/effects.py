@@ -172,6 +172,18 @@ def _textures(ctx: Context, normal_texture: str, color_texture: str, size: int, 
     return nd, ca
 
 
+def _smoke_checks(p: Mapping[str, Any]) -> list[str]:
+    """Smoke's list knobs have their sizes and the two texture atlases come together (validate as render)."""
+    out = []
+    if len(p["center"]) != 2:
+        out.append(f"center: needs 2 numbers (x, y), got {len(p['center'])}")
+    if len(p["spread"]) != 3:
+        out.append(f"spread: needs 3 numbers (x, y, z), got {len(p['spread'])}")
+    if bool(p["normal_texture"]) != bool(p["color_texture"]):
+        out.append("normal_texture: give both normal_texture and color_texture, or neither")
+    return out
+
+
 @node(
     "Smoke",
     inputs=[Input("image", required=False, needs=(), optional_needs=("beauty", "depth", CAMERA),
@@ -212,6 +224,7 @@ def _textures(ctx: Context, normal_texture: str, color_texture: str, size: int, 
     ],
     produces=("beauty", "smoke"),
     category="effects",
+    checks=[_smoke_checks],
     uses_frame=True,
 )
 def smoke(ctx: Context, image: Image | None, *, count: int, seed: int, center: list[float], distance: float,

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 import numpy as np
 
 from ..errors import ParamError
@@ -11,6 +14,14 @@ from ..registry import Context, Input, Param, node
 from ._common import RGBA, get_rgba
 
 _N = 8
+
+
+def _labels_fit(p: Mapping[str, Any], connected: set[str]) -> list[str]:
+    """No more captions than connected panels (a rule about the connections: run by validate)."""
+    panels = sum(1 for i in range(_N) if f"image{i}" in connected)
+    if len(p["labels"]) > panels:
+        return [f"labels: {len(p['labels'])} captions for {panels} connected panels"]
+    return []
 
 
 @node(
@@ -28,6 +39,7 @@ _N = 8
     ],
     produces=("beauty",),
     category="layout",
+    checks=[_labels_fit],
     version=1,
 )
 def contact_sheet(ctx: Context, image0: Image, image1: Image | None, image2: Image | None, image3: Image | None,

@@ -637,6 +637,11 @@ def _worker_frame(frame: int, path: str) -> tuple[int, dict[str, float] | None, 
         return frame, None, str(e)
 
 
+def _worker_job(job: tuple[int, str]) -> tuple[int, dict[str, float] | None, str | None]:
+    """:func:`_worker_frame` of one ``(frame, path)`` job (WorkerPool passes one argument)."""
+    return _worker_frame(*job)
+
+
 def render_sequence(scene: "Scene | str | Path", output: str, frames: Iterable[int], *,
                     passes: Iterable[str] | str | None = None, size: tuple[int, int] | str | None = None,
                     jobs: int = 1, compression: str | None = None, pixel_type: str | None = None,
@@ -719,31 +724,24 @@ def render_sequence(scene: "Scene | str | Path", output: str, frames: Iterable[i
                 on_frame(f, i + 1, total)
         return total_t
     import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    from ..parallel import main_not_reimported
+    from ..parallel import WorkerPool
 
     cpus = os.cpu_count() or 1
     src = str(sc.source.resolve()) if sc.source is not None else None
     init = (src, None if src else sc.doc, str(sc.base_dir), options, max(1, cpus // jobs))
     done = 0
-    with ProcessPoolExecutor(max_workers=min(jobs, total), mp_context=mp.get_context("spawn"),
-                             initializer=_worker_init, initargs=init) as pool:
-        with main_not_reimported():  # workers need only npr_comp, not the caller's script
-            futs = [pool.submit(_worker_frame, f, p) for f, p in zip(frames, paths)]
-        try:
-            for fut in as_completed(futs):
-                f, t, err = fut.result()
-                if err is not None:
-                    raise _FrameError(f"frame {f}: {err}")
-                add(t or {})
-                done += 1
-                if on_frame:
-                    on_frame(f, done, total)
-        except BaseException:
-            for other in futs:
-                other.cancel()
-            raise
+    # Workers die with this process (kill -9 included), ignore Ctrl-C and are stopped and reaped when
+    # the block is left on an error or an interrupt (parallel.WorkerPool), as npr-comp run's are.
+    with WorkerPool(min(jobs, total), _worker_job, initializer=_worker_init, initargs=init,
+                    context=mp.get_context("spawn")) as pool:
+        for f, t, err in pool.imap_unordered(list(zip(frames, paths))):
+            if err is not None:
+                raise _FrameError(f"frame {f}: {err}")
+            add(t or {})
+            done += 1
+            if on_frame:
+                on_frame(f, done, total)
     return total_t
 
 
