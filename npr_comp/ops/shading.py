@@ -18,6 +18,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+import cv2
 import numpy as np
 
 from ..errors import ParamError
@@ -70,22 +71,38 @@ def _direction_dot(nx: np.ndarray, ny: np.ndarray, nz: np.ndarray, v0: Any, v1: 
     broadcastable to the normals. Elementwise, so strips computed separately
     agree bit for bit with the whole frame.
     """
+    planes = (nx, ny, nz)
+    fast = (all(isinstance(c, np.ndarray) and c.dtype == np.float32 and c.ndim == 2 and c.shape == nx.shape
+                for c in planes) and all(np.ndim(c) == 0 for c in (v0, v1, v2)))
     with np.errstate(invalid="ignore", over="ignore", under="ignore", divide="ignore"):
-        d = np.multiply(nx, v0, out=out) if out is not None else np.multiply(nx, v0, dtype=np.float32)
-        d += ny * v1
-        d += nz * v2
-        l2 = nx * nx
-        l2 += ny * ny
-        l2 += nz * nz
+        if fast:  # OpenCV's threaded elementwise kernels: the same arithmetic for every pixel, so strips agree
+            d = cv2.scaleAdd(nz, float(v2), cv2.addWeighted(nx, float(v0), ny, float(v1), 0.0))
+            l2 = cv2.multiply(nx, nx)
+            cv2.accumulateSquare(ny, l2)
+            cv2.accumulateSquare(nz, l2)
+        else:
+            d = nx * np.float32(v0)
+            d += ny * v1
+            d += nz * v2
+            d = d.astype(np.float32, copy=False)
+            l2 = nx * nx
+            l2 += ny * ny
+            l2 += nz * nz
         # zero and NaN normals come out NaN by themselves (0 / 0, NaN); overflowed (huge or infinite) and
         # underflowed (tiny: |N|² below 1e-30, or 0 with N·v not, which divides to inf) lengths are redone scaled
-        bad = l2 < np.float32(1e-30)
-        bad &= l2 > 0
-        bad |= l2 == np.float32(np.inf)
+        sane = fast and cv2.checkRange(l2, True, 1e-30, float(np.finfo(np.float32).max))[0]
+        if not sane:
+            bad = l2 < np.float32(1e-30)
+            bad &= l2 > 0
+            bad |= l2 == np.float32(np.inf)
         np.sqrt(l2, out=l2)
         d /= l2
-        bad |= np.isinf(d)
-        if bad.any():
+        if not sane:
+            bad |= np.isinf(d)
+        if out is not None:
+            np.copyto(out, d)
+            d = out
+        if not sane and bad.any():
             bx, by, bz = (np.broadcast_to(c, d.shape)[bad] for c in (nx, ny, nz))
             m = np.maximum(np.maximum(np.abs(bx), np.abs(by)), np.abs(bz))  # NaN propagates: invalid
             ok = (m > 0) & (m < np.inf)
