@@ -29,9 +29,16 @@ __all__ = [
     "light_direction",
     "foreground_ids",
     "RGBA",
+    "finite_plane",
 ]
 
 RGBA = ("R", "G", "B", "A")
+
+
+def finite_plane(img: Image, name: str) -> np.ndarray:
+    """Channel ``name`` with NaN -> 0 and +-inf -> +-65504 (:func:`~npr_comp.ops.color._finite_color`),
+    checked once per Image (memoised): several steps of a node read the same beauty planes."""
+    return img.memo(f"finite:{name}", lambda: _finite_color(img[name]))
 
 
 def get_rgba(img: Image, *, default: tuple[float, float, float, float] | None = None) -> np.ndarray:

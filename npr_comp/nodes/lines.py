@@ -21,8 +21,7 @@ from ..image import Image
 from ..ops import edges as ops
 from ..ops import strokes as sops
 from ..registry import CAMERA, CheckFn, Context, Input, Param, node
-from ..ops.color import _finite_color
-from ._common import foreground_ids, get_depth, get_ids, get_normals, get_rgba, with_matte, with_rgba
+from ._common import finite_plane, foreground_ids, get_depth, get_ids, get_normals, get_rgba, with_matte, with_rgba
 
 _CHANNEL_DOC = "Name of the output matte channel (added to the image; other channels pass through)."
 _OPERATOR_DOC = ("Edge operator: planar (depth: the neighbour steps that no locally planar surface explains, so floors "
@@ -296,7 +295,7 @@ def _beauty_planes(img: Image) -> list[np.ndarray] | None:
     if not img.has_role("beauty"):
         return None
     names = img.role("beauty")
-    planes = [_finite_color(img[c]) for c in names[:4]]  # a render's NaN / inf pixels: finite
+    planes = [finite_plane(img, c) for c in names[:4]]  # a render's NaN / inf pixels: finite
     if len(planes) == 2:
         planes.append(np.zeros(img.shape, np.float32))
     return planes

@@ -25,7 +25,7 @@ from ..ops.color import _finite_color
 from ..ops.depth import AUTO_FAR, background_mask
 from ..ops.ramps import RAMP_FILTERS, Ramp, band_ramp, for_rows, parse_ramp, read_ramp, read_ramp2d
 from ..registry import CAMERA, Context, Input, Param, node
-from ._common import RGBA, get_ids, get_normals, light_direction, lights_of, with_rgba
+from ._common import RGBA, finite_plane, get_ids, get_normals, light_direction, lights_of, with_rgba
 
 #: Camera-space direction (towards the light) used when neither a knob nor the header gives one.
 DEFAULT_LIGHT = (-0.45, 0.6, 0.66)
@@ -418,7 +418,7 @@ def material_planes(ctx: Context, img: Image, source: str,
         names = img.role(source)
         if len(names) < 3 and source == "albedo":
             img.role_stack("albedo", 3)  # raises naming the channels
-        planes = tuple(_finite_color(img[names[k]]) for k in (0, min(1, len(names) - 1), min(2, len(names) - 1)))
+        planes = tuple(finite_plane(img, names[k]) for k in (0, min(1, len(names) - 1), min(2, len(names) - 1)))
         a = coverage(img) if source == "beauty" else None
         if a is not None:  # a premultiplied beauty: its colour, not colour x coverage (finish applies the coverage)
             return img.memo("straight_beauty", lambda: _unpremultiply(planes, a))
@@ -463,8 +463,8 @@ def finish(img: Image, rgb: np.ndarray, surface: np.ndarray, *, background: Sequ
     beauty = None
     if background is None and img.has_role("beauty"):
         names = img.role("beauty")
-        beauty = [_finite_color(img[names[min(c, len(names) - 1)]]) for c in range(3)]  # NaN/inf: finite
-        alpha = _finite_color(img[names[3]]) if len(names) >= 4 else None
+        beauty = [finite_plane(img, names[min(c, len(names) - 1)]) for c in range(3)]  # NaN/inf: finite
+        alpha = finite_plane(img, names[3]) if len(names) >= 4 else None
     real = coverage(img) if beauty is not None else None
     bg = None if background is None else [np.float32(x) for x in background]
     one = np.float32(1.0)
@@ -594,7 +594,7 @@ def cel_shade(ctx: Context, image: Image, *, light_direction: list[float], light
     bg = None
     if image.has_role("beauty"):
         names = image.role("beauty")
-        bg = tuple(_finite_color(image[names[min(c, len(names) - 1)]]) for c in range(3))
+        bg = tuple(finite_plane(image, names[min(c, len(names) - 1)]) for c in range(3))
     ops.cel_shade(planes, lv, r, filter=filter, texels=texels, aa_width=aa_width,
                   shadow=image[ch] if ch else None, material=mat, valid=surf, background=bg, out=rgb)
     return finish(image, rgb, surf, buffer=buf, rgb_done=bg is not None)
