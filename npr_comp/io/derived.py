@@ -30,7 +30,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..image import Camera
-from ..ops.alpha import is_real_alpha as real_alpha  # noqa: F401  (re-exported for the reader)
 
 __all__ = ["DERIVABLE", "NORMAL_CHANNELS", "ID_CHANNEL", "SHADOW_CHANNEL", "DERIVED_LIGHT", "CameraSolve",
            "solve_camera", "derive_normals", "derive_ids", "derive_shadow"]

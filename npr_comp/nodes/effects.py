@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 
 from ..camera import view_vectors, world_to_pixel
-from ..errors import InputError, ParamError
+from ..errors import InputError
 from ..image import Camera, Image, ImageMeta, missing_role_hint
 from ..ops import effects as ops
 from ..ops import shading as sh
@@ -151,8 +151,6 @@ def unproject(cam: Camera, shape: tuple[int, int], pixel: tuple[float, float], d
 
 def _textures(ctx: Context, normal_texture: str, color_texture: str, size: int, variations: int, seed: int,
               lobes: int, outline: float) -> tuple[np.ndarray, np.ndarray]:
-    if bool(normal_texture) != bool(color_texture):
-        raise ParamError("Smoke: give both normal_texture and color_texture, or neither")
     if not normal_texture:
         return ops.puff_textures(size, variations, seed=seed, lobes=lobes, outline=outline)
     from ..io.images import read_image
@@ -234,8 +232,6 @@ def smoke(ctx: Context, image: Image | None, *, count: int, seed: int, center: l
           color: list[float], ambient_top: list[float], ambient_bottom: list[float], gradient: str,
           ambient_mode: str, depth_scale: float, supersample: int, width: int, height: int) -> Image:
     """Cartoon smoke (McGuire and Fein 2006): packed billboards shaded by K_a + C·K_L·q(max(0, N·L)), nailboard-composited (§4.3.2, eq 26-29, Fig. 56)."""
-    if len(center) != 2 or len(spread) != 3:
-        raise ParamError(f"{ctx.node}: center needs 2 numbers and spread 3, got {center} and {spread}")
     h, w = image.shape if image is not None else (height, width)
     cam = camera_space_camera(ctx, image)
     scene_depth = get_depth(image) if image is not None and image.has_role("depth") else None

@@ -609,7 +609,6 @@ def _luminance_bands(ctx: Context, image: Image, ramp: Any, ramp_file: str, filt
         rgb = image.role_stack(layer, 3)
     else:
         rgb = image.stack([f"{layer}.R", f"{layer}.G", f"{layer}.B"])
-    n = len(thresholds) + 1
     edges = [0.0, *thresholds, 1.0]
     lv = levels or [(a + b) / 2 for a, b in zip(edges, edges[1:])]
     r = load_ramp(ctx, ramp, ramp_file, band_ramp(thresholds, lv))
