@@ -6,10 +6,11 @@ Run:  python benchmarks/scale.py [--sizes 480x270,1920x1080,3840x2160,8192x8192]
    Cycles-like multiplicative noise on the beauty, so it compresses like a render) is written as a
    float ZIP EXR holding exactly the channels the outline look reads (R, G, B, A, Z, N.X/Y/Z, id),
    then ``npr-comp run graphs/outline.json`` renders it to PNGs in a fresh process (``-j 1``), one
-   frame and four frames (hard links of the one), timed from outside; peak RSS comes from
-   ``wait4`` of the child. Reported: the seconds per frame of frames 2-4 (the four-frame run's wall
-   minus the one-frame run's, over 3: start-up and first calls cancel out), nanoseconds per pixel,
-   and peak RSS.
+   frame and N frames (hard links of the one; N = 4 at 8K, more for smaller frames so that every
+   run holds about 5e7 pixels, at most 128 frames), timed from outside; peak RSS comes from
+   ``wait4`` of the child. Reported: the seconds per frame of frames 2-N (the N-frame run's wall
+   minus the one-frame run's, over N - 1: start-up and first calls cancel out), nanoseconds per
+   pixel, and peak RSS.
 2. **Length.** ``--long N`` frames at 1080p (the real footage of ``benchmarks/real_footage.py``
    when present, its 8 frames cycled through symlinks; else the synthetic 1080p frame), rendered
    in this process by ``run_frames`` at ``-j 1``: the time between successive completed frames and
@@ -48,8 +49,9 @@ import sys, numpy as np, cv2
 from npr_comp.testing import sphere_scene
 from npr_comp.io.exr import write_exr
 h, w, path = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
-# the scene at up to 4K, resized (bilinear; nearest for ids) to the size: sphere_scene's float64
-# temporaries would not fit at 8K
+# the scene at up to 4K, resized to the size (bilinear; nearest for ids, alpha and depth; normals made
+# unit again), so every size holds the same kind of data: sphere_scene's float64 temporaries would
+# not fit at 8K
 k = min(1.0, 2160 / h)
 sh, sw = max(1, round(h * k)), max(1, round(w * k))
 planes, cam = sphere_scene(sh, sw, ground=True, spheres=[((-0.5, 0.0, -6.0), 1.4, 1, (0.9, 0.35, 0.2)),
@@ -59,8 +61,16 @@ if (sh, sw) != (h, w):  # the camera's NDC matrices hold for any size of the sam
     planes = {}
     for name in list(small):
         a = np.ascontiguousarray(small.pop(name), np.float32)
-        nearest = name == "id" or not np.isfinite(a).all()  # no inf background smeared into surfaces
+        # ids, alpha (the scene's is 0/1, matching the depth) and planes with an inf background: nearest
+        nearest = name in ("id", "A") or not np.isfinite(a).all()
         planes[name] = cv2.resize(a, (w, h), interpolation=cv2.INTER_NEAREST if nearest else cv2.INTER_LINEAR)
+    # unit normals again, as a renderer writes them (interpolation shortens them)
+    n = [planes[c] for c in ("N.X", "N.Y", "N.Z")]
+    length = np.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
+    np.maximum(length, np.float32(1e-12), out=length)
+    for c in n:
+        c /= length
+    del n, length
 rng = np.random.default_rng(0)
 for c in "RGB":
     noise = rng.standard_normal((h, w), dtype=np.float32)
@@ -81,6 +91,11 @@ def make_frame(h: int, w: int, path: Path) -> None:
     subprocess.run([sys.executable, "-c", MAKE, str(h), str(w), str(path)], check=True, cwd=ROOT)
 
 
+def frames_for(pixels: int) -> int:
+    """Frames of the long run of a size: about 5e7 pixels in all, 4 to 128 frames."""
+    return int(min(128, max(4, round(5e7 / pixels))))
+
+
 def timed_run(args: list[str]) -> tuple[float, float]:
     """Wall seconds and peak RSS (MiB) of one ``npr-comp`` process (waited for alone)."""
     t0 = time.perf_counter()
@@ -99,21 +114,22 @@ def sizes_table(sizes: list[tuple[int, int]], tmp: Path) -> list[dict]:
         d = tmp / f"{w}x{h}"
         d.mkdir()
         make_frame(h, w, d / "s.0001.exr")
-        for f in (2, 3, 4):
+        n = frames_for(w * h)
+        for f in range(2, n + 1):
             os.link(d / "s.0001.exr", d / f"s.{f:04d}.exr")
         base = [*NPR, "run", str(GRAPH), "--input", str(d / "s.####.exr"), "-q", "-j", "1"]
         best1 = best4 = float("inf")
         rss = rss4 = 0.0
         for _ in range(2):
             w1, r1 = timed_run([*base, "--frames", "1", "--output", str(d / "o1.####.png")])
-            w4, r4 = timed_run([*base, "--frames", "1-4", "--output", str(d / "o4.####.png")])
+            w4, r4 = timed_run([*base, "--frames", f"1-{n}", "--output", str(d / "o4.####.png")])
             best1, best4, rss, rss4 = min(best1, w1), min(best4, w4), max(rss, r1), max(rss4, r4)
-        # frames 2-4 of a run: start-up and first-call costs cancel out
-        per_frame = max(best4 - best1, 1e-9) / 3
+        # frames 2-N of a run: start-up and first-call costs cancel out
+        per_frame = max(best4 - best1, 1e-9) / (n - 1)
         mb = (d / "s.0001.exr").stat().st_size / 1e6
-        rows.append({"size": f"{w}x{h}", "pixels": w * h, "exr_mb": mb, "wall_1": best1, "wall_4": best4,
+        rows.append({"size": f"{w}x{h}", "pixels": w * h, "frames": n, "exr_mb": mb, "wall_1": best1, "wall_4": best4,
                      "frame_s": per_frame, "ns_per_px": per_frame / (w * h) * 1e9, "rss_mib": rss, "rss4_mib": rss4})
-        print(f"scale: {w}x{h}: one frame {best1:.2f} s, four {best4:.2f} s, peak RSS {rss:.0f} / {rss4:.0f} MiB",
+        print(f"scale: {w}x{h}: one frame {best1:.2f} s, {n} frames {best4:.2f} s, peak RSS {rss:.0f} / {rss4:.0f} MiB",
               flush=True)
         shutil.rmtree(d)
     return rows
@@ -180,11 +196,11 @@ def main(argv: list[str] | None = None) -> None:
     lines = [f"`graphs/outline.json` by frame size: noisy synthetic float ZIP EXRs with the 9 channels it reads, "
              f"-j 1, whole process (two frames in flight); {os.cpu_count()} CPUs, load "
              f"{load:.2f}; best of 2:", "",
-             "| size | EXR MB | one frame, wall s | four frames, wall s | s / frame (frames 2-4) | ns / pixel | "
-             "peak RSS MiB, one frame | peak RSS MiB, four (two in flight) |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|"]
+             "| size | EXR MB | one frame, wall s | N | N frames, wall s | s / frame (frames 2-N) | ns / pixel | "
+             "peak RSS MiB, one frame | peak RSS MiB, N frames (two in flight) |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
-        lines.append(f"| {r['size']} | {r['exr_mb']:.0f} | {r['wall_1']:.2f} | {r['wall_4']:.2f} | {r['frame_s']:.2f} | "
+        lines.append(f"| {r['size']} | {r['exr_mb']:.0f} | {r['wall_1']:.2f} | {r['frames']} | {r['wall_4']:.2f} | {r['frame_s']:.3f} | "
                      f"{r['ns_per_px']:.0f} | {r['rss_mib']:.0f} | {r['rss4_mib']:.0f} |")
     if long:
         lines += ["", f"{long['frames']} frames at 1080p in one `run_frames` (-j 1, {long['what']}): seconds per "

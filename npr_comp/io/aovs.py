@@ -23,7 +23,7 @@ import numpy as np
 from ..camera import camera_from_attributes, view_vectors, world_to_camera_normals
 from ..errors import ChannelError, InputError, ParamError, SequenceError
 from ..image import ROLES, Camera, ChannelOrigin, Image, ImageMeta, PartLayout, missing_role_hint
-from ..ops.depth import canonical_depth, parse_depth_background
+from ..ops.depth import background_mask, canonical_depth, parse_depth_background
 from .exr import ExrInfo, PartInfo, data_extent, probe_exr, read_exr
 from .images import FORMATS as IMAGE_FORMATS
 from .images import read_image
@@ -441,7 +441,7 @@ def _mask_depth_by_alpha(planes: dict[str, np.ndarray], zname: str, alpha: np.nd
     far = camera.far if camera is not None else None
     if policy == "far" and far is None:
         return 0  # no background convention to write (the nodes say so when they need depth)
-    hidden = (np.asarray(alpha) < COVERED) & np.isfinite(canonical_depth(z, background=policy, far=far))
+    hidden = (np.asarray(alpha) < COVERED) & ~background_mask(z, background=policy, far=far)
     n = int(np.count_nonzero(hidden))
     if n:
         # the file's own convention for "no surface": 0 for a zero-background file, else +inf

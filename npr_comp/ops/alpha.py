@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._strips import any_below
+
 __all__ = ["COVERED", "OPAQUE", "is_real_alpha"]
 
 #: Alpha at and above which a pixel shows its surface: the visible edge is the half-coverage contour.
@@ -29,4 +31,4 @@ def is_real_alpha(alpha: np.ndarray | None) -> bool:
     """
     if alpha is None:
         return False
-    return bool(np.any(np.asarray(alpha) < OPAQUE))
+    return any_below(alpha, OPAQUE)

@@ -10,6 +10,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from ..errors import ParamError
+from ._strips import all_finite
 
 __all__ = ["grade", "merge", "MERGE_OPERATIONS", "constant", "luminance", "shuffle_channels"]
 
@@ -26,7 +27,7 @@ def finite_color(a: np.ndarray) -> np.ndarray:
     returned when it is already finite (no copy).
     """
     a = np.asarray(a, np.float32)
-    if np.isfinite(a).all():
+    if all_finite(a):
         return a
     return np.nan_to_num(a, nan=0.0, posinf=COLOR_MAX, neginf=-COLOR_MAX)
 

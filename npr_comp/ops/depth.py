@@ -30,6 +30,7 @@ import math
 import numpy as np
 
 from ..errors import ParamError
+from ._strips import row_slices
 
 __all__ = ["DEPTH_BACKGROUNDS", "AUTO_FAR", "parse_depth_background", "background_mask", "canonical_depth"]
 
@@ -145,6 +146,12 @@ def background_mask(z: np.ndarray, *, background: str | float = "auto", far: flo
         return bad | (a >= policy)
 
 
+def _canonical_already(a: np.ndarray, background: str | float, far: float | None) -> bool:
+    """Whether a float32 plane holds +inf on its background and nothing else that the policy calls background."""
+    bg = background_mask(a, background=background, far=far)
+    return not bool(np.any(bg & ~np.isposinf(a)))
+
+
 def canonical_depth(z: np.ndarray, *, background: str | float = "auto", far: float | None = None) -> np.ndarray:
     """A float32 copy of a depth plane with background set to +inf.
 
@@ -167,8 +174,8 @@ def canonical_depth(z: np.ndarray, *, background: str | float = "auto", far: flo
     ndarray
         float32, same shape as ``z``; surfaces keep their depth (world
         units, > 0 under ``"auto"``), background is +inf. A float32 plane
-        that is already canonical under ``"inf"`` (no NaN, no -inf) is
-        returned as it is, not copied: treat the result as read-only.
+        that is already canonical (whatever the policy calls background is
+        +inf already) is not copied: a read-only view of it is returned.
 
     Examples
     --------
@@ -178,10 +185,12 @@ def canonical_depth(z: np.ndarray, *, background: str | float = "auto", far: flo
     [5.0, inf]
     """
     a = np.asarray(z)
-    if a.dtype == np.float32 and parse_depth_background(background) == "inf":
-        # Already canonical (the common case inside a graph): no copy, no mask.
-        if not (np.isnan(a).any() or np.isneginf(a).any()):
-            return a
-    out = np.array(a, dtype=np.float32, copy=True)
-    out[background_mask(a, background=background, far=far)] = np.inf
+    if a.dtype == np.float32 and a.ndim and all(_canonical_already(v, background, far) for v in row_slices(a)):
+        v = a.view()  # already canonical (the common case inside a graph, and a file with an inf sky): no copy
+        v.flags.writeable = False
+        return v
+    out = np.empty(a.shape, np.float32)
+    for src, dst in zip(row_slices(a), row_slices(out)):
+        np.copyto(dst, src, casting="unsafe")
+        dst[background_mask(src, background=background, far=far)] = np.inf
     return out

@@ -948,3 +948,16 @@ def test_strips_give_the_whole_frames_masks_bit_for_bit(monkeypatch, shape, unit
             np.testing.assert_array_equal(near, whole_steps[p][0])
             np.testing.assert_array_equal(far, whole_steps[p][1])
         np.testing.assert_array_equal(boundaries.normal_creases8(planes, 40.0), whole_creases)
+
+
+def test_smooth_lines_30_to_60_px_wide_keep_their_middle():
+    # A box of 2 x margin around each vertex could span three 32 px tiles while only the two at its
+    # corners were marked: a wide vertical line lost a tile-wide stretch of its middle (coverage 0).
+    for x in range(60, 140, 7):
+        e = np.zeros((300, 400), np.float32)
+        e[50:250, x] = 1
+        e[280, 2:40] = 1  # a second line sets the drawing box's origin
+        for width in (40.0, 56.0):
+            cov = line_coverage(e, width=width, aa="smooth")
+            assert cov[60:240, x - 15:x + 16].min() == 1.0, (x, width)
+            assert np.array_equal(cov, _smooth_reference(e > 0, width))

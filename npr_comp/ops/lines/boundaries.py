@@ -569,8 +569,9 @@ def speckles(on8: np.ndarray, min_pixels: int) -> np.ndarray | None:
     ``n`` points visits at least ``n / 4`` distinct pixels, so only
     components with a border shorter than ``4 min_pixels`` can be small:
     those are labelled in their own bounding box (which holds the whole
-    component and nothing connected to it). Many candidates: one labelling
-    of the bounding box of all edge pixels instead.
+    component and nothing connected to it). Many candidates (more than 256
+    or one per 8192 pixels): one labelling of the bounding box of all edge
+    pixels instead.
     """
     h, w = on8.shape
     if on8.size <= TINY:
@@ -582,7 +583,7 @@ def speckles(on8: np.ndarray, min_pixels: int) -> np.ndarray | None:
     cand = [c for c, o in zip(contours, outer.tolist()) if o and len(c) < 4 * min_pixels]
     if not cand:
         return None
-    if len(cand) > 256:
+    if len(cand) > max(256, on8.size >> 13):  # about 25 us a candidate against 3.5 ns a pixel of the labelling
         return _speckles_cc(on8, min_pixels)
     parts = []
     for c in cand:
@@ -621,5 +622,12 @@ def _speckles_cc(on8: np.ndarray, min_pixels: int) -> np.ndarray | None:
         return None
     lut = np.zeros(n, bool)
     lut[small] = True
-    rr, cc = np.nonzero(lut[lab])
-    return (rr + y).astype(np.int64) * w + (cc + x)
+    # only the edge pixels' labels are looked up (a few per cent of the box)
+    pts = cv2.findNonZero(roi) if roi.size > TINY else None
+    if pts is None:
+        rr, cc = np.nonzero(roi)
+    else:
+        xy = pts.reshape(-1, 2)
+        cc, rr = xy[:, 0], xy[:, 1]
+    hit = lut[lab[rr, cc]]
+    return (rr[hit] + y).astype(np.int64) * w + (cc[hit] + x)

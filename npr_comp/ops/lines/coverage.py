@@ -74,11 +74,15 @@ def _sparse_u8(plane: np.ndarray, w: int, x0: int, y0: int, scale: float, binary
 
     ``binary_at > 0``: pixels >= it, value 1.
     """
-    sel = cv2.compare(plane, binary_at, cv2.CMP_GE) if binary_at else plane
-    pts = cv2.findNonZero(sel)
-    if pts is None:
+    if plane.size <= TINY:  # OpenCV reads arrays of <= 4 elements as scalars
+        yy, xx = np.nonzero(plane >= binary_at if binary_at else plane)
+        xy = np.stack([xx, yy], -1)
+    else:
+        sel = cv2.compare(plane, binary_at, cv2.CMP_GE) if binary_at else plane
+        pts = cv2.findNonZero(sel)
+        xy = np.zeros((0, 2), np.int32) if pts is None else pts.reshape(-1, 2)
+    if not len(xy):
         return np.zeros(0, np.int64), np.zeros(0, np.float32)
-    xy = pts.reshape(-1, 2)
     idx = (xy[:, 1].astype(np.int64) + y0) * w + (xy[:, 0] + x0)
     if binary_at:
         return idx, np.ones(len(idx), np.float32)
@@ -169,23 +173,25 @@ def _cov_exact(shape: tuple[int, int], xs: np.ndarray, ys: np.ndarray, we: np.nd
 
 _SMOOTH_SS = 4  # supersampling of the smooth mode
 _SMOOTH_SHIFT = 2  # fractional bits of its polyline coordinates
-_SMOOTH_TILE = 32  # output pixels per side of the tiles it downsamples
+_SMOOTH_STRIP = 64  # output rows of the canvas strips it draws and downsamples
+_SMOOTH_PIECE = 64  # segments per drawn piece of a polyline
+_SMOOTH_PAD = 8  # output rows drawn (not read) above and below each strip: OpenCV's clipping moves edges near the clip
 
 
-def _cov_smooth(on8: np.ndarray, idx: np.ndarray, widths: Widths, w: float, sigma: float) -> Coverage:
-    """Traced, smoothed chains drawn as round-capped polylines at 4x4 supersampling, box-filtered down.
+def _smooth_polylines(on8: np.ndarray, idx: np.ndarray, widths: Widths, w: float, sigma: float
+                      ) -> tuple[list[tuple[int, np.ndarray]], list[tuple[int, int, int]]]:
+    """The traced, smoothed chains of :func:`_cov_smooth` as polylines and dots in canvas fixed point.
 
-    Only the bounding box of the drawing is rasterised, and only the tiles
-    the lines reach are downsampled (the 4x4 box filter of each output pixel
-    depends on its own 16 samples only, so this is the frame's result). A
-    run of segments of one thickness is one polyline: OpenCV caps every
-    segment end with the same disc, so the pixels are those of the separate
-    segments.
+    Returns ``(runs, dots)``: ``runs`` are ``(thickness, (N, 2) int32 vertices)``
+    (canvas pixels, thickness > 0; a run of segments of one thickness), ``dots``
+    are ``(x, y, radius)`` of one-point chains, all in canvas fixed point
+    (``_SMOOTH_SS`` canvas pixels per output pixel, ``_SMOOTH_SHIFT``
+    fractional bits).
     """
     from ..strokes import trace_u8, smooth_chain
 
     ss, shift = _SMOOTH_SS, _SMOOTH_SHIFT
-    h, wd = on8.shape
+    wd = on8.shape[1]
     fx = ss * (1 << shift)
     chains = trace_u8(on8, 1, idx)
     if widths.const is None:
@@ -196,11 +202,8 @@ def _cov_smooth(on8: np.ndarray, idx: np.ndarray, widths: Widths, w: float, sigm
     else:
         t0 = max(1, round(w * ss))
         thicks = [np.full(len(ch.points), t0) for ch in chains]
-    runs: dict[int, list[np.ndarray]] = {}
+    runs: list[tuple[int, np.ndarray]] = []
     dots: list[tuple[int, int, int]] = []
-    drawn: list[np.ndarray] = []  # every vertex drawn, (x, y) fixed point
-    tmax = 0
-    seg_max = 0.0
     for ch, thick in zip(chains, thicks):
         pts = smooth_chain(ch.points, sigma=sigma, closed=ch.closed) if len(ch.points) > 2 else ch.points
         q = np.rint((pts + 0.5) * fx - (1 << shift) * 0.5).astype(np.int32)
@@ -208,70 +211,112 @@ def _cov_smooth(on8: np.ndarray, idx: np.ndarray, widths: Widths, w: float, sigm
             r = int(thick[0]) * (1 << shift) // 2
             if r > 0:
                 dots.append((int(q[0, 0]), int(q[0, 1]), r))
-                drawn.append(q)
-                tmax = max(tmax, int(thick[0]))
             continue
         tseg = thick[:-1]
         if ch.closed and len(q) > 2:
             q = np.concatenate([q, q[:1]])
             tseg = np.concatenate([tseg, thick[-1:]])
         bounds = np.concatenate([[0], np.flatnonzero(np.diff(tseg)) + 1, [len(tseg)]]).tolist()
-        used = False
         for a, b in zip(bounds[:-1], bounds[1:]):
             t = int(tseg[a])
             if t > 0:
-                runs.setdefault(t, []).append(np.ascontiguousarray(q[a:b + 1]))
-                tmax = max(tmax, t)
-                used = True
-        if used:
-            drawn.append(q)
-            seg_max = max(seg_max, float(np.abs(np.diff(q, axis=0)).max()))
-    if not drawn:
+                runs.append((t, q[a:b + 1]))
+    return runs, dots
+
+
+def _cov_smooth(on8: np.ndarray, idx: np.ndarray, widths: Widths, w: float, sigma: float) -> Coverage:
+    """Traced, smoothed chains drawn as round-capped polylines at 4x4 supersampling, box-filtered down.
+
+    The drawing is cut into pieces of at most ``_SMOOTH_PIECE`` segments
+    with their bounding boxes (grown by the line's reach), and the frame
+    into strips of ``_SMOOTH_STRIP`` output rows: each strip's pieces are
+    drawn into one reused strip canvas, of which only the union of the
+    pieces' boxes is cleared and downsampled (the 4x4 box filter of each
+    output pixel depends on its own 16 samples only). The canvas holds
+    ``_SMOOTH_PAD`` more rows above and below the strip, drawn but not read:
+    OpenCV's clipping can move a polygon edge by a subsample near the clip
+    line, and this keeps that off the rows read (the tests' scenes give the
+    whole frame's pixels exactly; an 8192² benchmark frame too, a 1080p one
+    differs by 1/16 on 2 of its 39,000 line pixels). The canvas stays small
+    and the work follows the lines' area at any width and frame size. A
+    polyline is the union of its
+    segments, each with a round cap of the line's width at both ends, so
+    pieces that share their end vertex draw the polyline's pixels.
+    """
+    ss, shift = _SMOOTH_SS, _SMOOTH_SHIFT
+    h, wd = on8.shape
+    fx = ss * (1 << shift)
+    runs, dots = _smooth_polylines(on8, idx, widths, w, sigma)
+    if not runs and not dots:
         return Coverage(on8.shape)
-    allq = np.concatenate(drawn)
-    reach = tmax // 2 + 4  # canvas pixels a line or cap can reach beyond its vertices (plus rounding)
-    lo = (allq.min(axis=0) >> shift) - reach
-    hi = (allq.max(axis=0) >> shift) + reach
-    x0, y0 = max(0, int(lo[0]) // ss - 1), max(0, int(lo[1]) // ss - 1)
-    x1, y1 = min(wd, int(hi[0]) // ss + 2), min(h, int(hi[1]) // ss + 2)
-    if x1 <= x0 or y1 <= y0:
-        return Coverage(on8.shape)
-    rw, rh = x1 - x0, y1 - y0
-    off = np.array([x0 * fx, y0 * fx], np.int32)
-    tile = _SMOOTH_TILE
-    # output pixels a drawn pixel can lie from the nearest vertex: half a segment, half a line, rounding
-    margin = seg_max / (2 * fx) + (tmax / 2 + 2) / ss + 1
-    nty, ntx = -(-rh // tile), -(-rw // tile)
-    if margin <= tile and nty * ntx > 1:
-        p = (allq - off).astype(np.float64) / fx  # output pixels within the box
-        active = np.zeros((nty, ntx), bool)
-        for dy in (-margin, margin):
-            ty = np.clip(np.floor((p[:, 1] + dy) / tile), 0, nty - 1).astype(np.int64)
-            for dx in (-margin, margin):
-                tx = np.clip(np.floor((p[:, 0] + dx) / tile), 0, ntx - 1).astype(np.int64)
-                active[ty, tx] = True
-    else:
-        active = np.ones((nty, ntx), bool)
-    blocks = []  # (r0, r1, c0, c1) output pixels: the runs of active tiles of each tile row
-    for ty in np.flatnonzero(active.any(axis=1)).tolist():
-        row = np.concatenate([[False], active[ty], [False]])
-        cuts = np.flatnonzero(row[1:] != row[:-1])  # starts and ends of the runs
-        r0, r1 = ty * tile, min(rh, ty * tile + tile)
-        blocks += [(r0, r1, a * tile, min(rw, b * tile)) for a, b in zip(cuts[0::2].tolist(), cuts[1::2].tolist())]
-    # Every drawn pixel lies in a block: only those are cleared, drawn and read (the rest stays unset).
-    canvas = np.empty((rh * ss, rw * ss), np.uint8)
-    for r0, r1, c0, c1 in blocks:
-        canvas[r0 * ss:r1 * ss, c0 * ss:c1 * ss] = 0
-    for t, polys in runs.items():
-        cv2.polylines(canvas, [(poly - off).reshape(-1, 1, 2) for poly in polys], False, 255, t, cv2.LINE_8, shift)
+    # pieces: vertices (fixed point), thickness (canvas px), box in output pixels (inclusive)
+    polys: list[np.ndarray] = []
+    thick: list[int] = []
+    for t, q in runs:
+        n = len(q) - 1
+        step = _SMOOTH_PIECE
+        for a in range(0, n, step):
+            polys.append(q[a:min(n, a + step) + 1])
+            thick.append(t)
     for cx, cy, r in dots:
-        cv2.circle(canvas, (cx - int(off[0]), cy - int(off[1])), r, 255, -1, cv2.LINE_8, shift)
-    out = np.zeros((rh, rw), np.uint8)
-    for r0, r1, c0, c1 in blocks:
-        out[r0:r1, c0:c1] = cv2.resize(canvas[r0 * ss:r1 * ss, c0 * ss:c1 * ss], (c1 - c0, r1 - r0),
+        polys.append(np.array([[cx, cy]], np.int32))
+        thick.append(-r)  # a dot: its radius in fixed point
+    lo = np.array([p.min(axis=0) for p in polys], np.int64) >> shift  # canvas pixels
+    hi = np.array([p.max(axis=0) for p in polys], np.int64) >> shift
+    tk = np.array(thick, np.int64)
+    reach = np.where(tk > 0, tk // 2, (-tk >> shift) + 1) + 4  # canvas pixels beyond the vertices (plus rounding)
+    bx0 = np.maximum((lo[:, 0] - reach) // ss - 1, 0)
+    by0 = np.maximum((lo[:, 1] - reach) // ss - 1, 0)
+    bx1 = np.minimum((hi[:, 0] + reach) // ss + 1, wd - 1)
+    by1 = np.minimum((hi[:, 1] + reach) // ss + 1, h - 1)
+    keep = (bx0 <= bx1) & (by0 <= by1)
+    if not keep.any():
+        return Coverage(on8.shape)
+    S = _SMOOTH_STRIP
+    k0, k1 = by0 // S, by1 // S
+    order = np.flatnonzero(keep)
+    count = (k1 - k0 + 1)[order]
+    pid = np.repeat(order, count)  # (piece, strip) pairs, strips ascending
+    sid = k0[pid] + (np.arange(len(pid)) - np.repeat(np.cumsum(count) - count, count))
+    by_strip = np.argsort(sid, kind="stable")
+    pid, sid = pid[by_strip], sid[by_strip]
+    cuts = np.flatnonzero(np.diff(sid)) + 1
+    x_lo, x_hi = int(bx0[order].min()), int(bx1[order].max()) + 1
+    pad = _SMOOTH_PAD
+    canvas = np.empty(((S + 2 * pad) * ss, (x_hi - x_lo) * ss), np.uint8)
+    idx_parts, val_parts = [], []
+    starts = np.concatenate([[0], cuts]).tolist()
+    for s0, grp in zip(starts, np.split(pid, cuts)):
+        k = int(sid[s0])
+        r0, r1 = k * S, min(h, k * S + S)
+        top = min(pad, r0)  # rows drawn above the strip, not read
+        c_top, c_rows = top * ss, (r1 - r0) * ss
+        view = canvas[:(top + r1 - r0 + min(pad, h - r1)) * ss]
+        # the union of the pieces' column intervals: the blocks cleared and read
+        a, b = bx0[grp], bx1[grp] + 1
+        o = np.argsort(a, kind="stable")
+        a, b = a[o], np.maximum.accumulate(b[o])
+        first = np.concatenate([[True], a[1:] > b[:-1]])
+        blocks = list(zip((a[first] - x_lo).tolist(),
+                          (np.concatenate([b[np.flatnonzero(first)[1:] - 1], b[-1:]]) - x_lo).tolist()))
+        for c0, c1 in blocks:
+            view[c_top:c_top + c_rows, c0 * ss:c1 * ss] = 0
+        off = np.array([x_lo * fx, (r0 - top) * fx], np.int32)
+        tg = tk[grp]
+        for t in np.unique(tg[tg > 0]).tolist():
+            cv2.polylines(view, [(polys[i] - off).reshape(-1, 1, 2) for i in grp[tg == t].tolist()], False, 255,
+                          t, cv2.LINE_8, shift)
+        for i in grp[tg < 0].tolist():
+            cx, cy = polys[i][0]
+            cv2.circle(view, (int(cx) - int(off[0]), int(cy) - int(off[1])), int(-tk[i]), 255, -1, cv2.LINE_8, shift)
+        out = np.zeros((r1 - r0, x_hi - x_lo), np.uint8)
+        for c0, c1 in blocks:
+            out[:, c0:c1] = cv2.resize(view[c_top:c_top + c_rows, c0 * ss:c1 * ss], (c1 - c0, r1 - r0),
                                        interpolation=cv2.INTER_AREA)
-    idx, val = _sparse_u8(out, wd, x0, y0, 1.0 / 255.0)
-    return Coverage(on8.shape, idx, val)
+        i_, v_ = _sparse_u8(out, wd, x_lo, r0, 1.0 / 255.0)
+        idx_parts.append(i_)
+        val_parts.append(v_)
+    return Coverage(on8.shape, np.concatenate(idx_parts), np.concatenate(val_parts))
 
 
 def _coverage(on8: np.ndarray, widths: Widths, aa: str, smoothing: float = 1.0) -> Coverage:

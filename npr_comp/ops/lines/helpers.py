@@ -80,12 +80,13 @@ def pair_marks(axis: int, mark_a: np.ndarray, mark_b: np.ndarray, out: np.ndarra
 # ---------------------------------------------------------------------------
 # OpenCV kernels (numpy below TINY elements), pairs, gradients, thinning
 # ---------------------------------------------------------------------------
+from .._strips import STRIP_PX, STRIPS_ABOVE  # noqa: E402,F401  (re-exported for the line passes)
+
 TINY = 64  # OpenCV reads arrays of <= 4 elements as scalars: use numpy below this size
 #: Frames of more pixels than this run the dense per-pixel passes (depth steps, creases) in row strips
 #: of about :data:`STRIP_PX` pixels, whose float temporaries stay in the CPU's cache and are a strip's,
 #: not the frame's (an 8192² frame: 2 GB less at the peak). The results are the same bit for bit.
-STRIPS_ABOVE = 1 << 20
-STRIP_PX = 1 << 18
+#: (:mod:`npr_comp.ops._strips`'s sizes.)
 _CMP = {cv2.CMP_GT: np.greater, cv2.CMP_LT: np.less, cv2.CMP_NE: np.not_equal, cv2.CMP_EQ: np.equal,
         cv2.CMP_GE: np.greater_equal}
 
