@@ -104,6 +104,9 @@ def _spawn_widths(p: Mapping[str, Any]) -> list[str]:
         Param.int("hatch_lines", 7, min=1, max=200, doc="Number of hatching lines over [0, hatch_limit]."),
         Param.float("hatch_width", 0.018, min=1e-4, max=0.5, doc="Hatching line width in L·N units."),
         Param.float("hatch_limit", 0.5, min=0.01, max=1.0, doc="No hatching above this L·N."),
+        Param.float("hatch_max_width", 2.0, min=0.0, max=256.0, unit="px", pixel_sized=True,
+                    doc="Widest a hatching line is drawn (0: no limit): where the lighting has an extremum or a "
+                        "saddle (the lines of a torus meet) a line would swell into an ink blot."),
         Param.float("hatch_angle", 90.0, min=-360.0, max=360.0, unit="deg", doc="Rotation of the cross-hatching light."),
         *material_params(),
         *_filter_params(),

@@ -26,6 +26,7 @@ __all__ = [
     "RampHatching",
     "spawn_options",
     "spawn",
+    "cap_hatch_width",
     "hellboy",
     "threshold_crossings",
     "ragged_coverage",
@@ -262,8 +263,11 @@ def spawn(
         return rgb
     hr = hatch_ramp(hatching.lines, limit=hatching.limit, width=hatching.width)
     h1 = np.array(sample_ramp(hr, u, aa_width=aa, valid=surf, channels=3)[..., 0])
+    spacing = hatching.limit / hatching.lines
+    if hatching.max_width > 0:
+        h1 = cap_hatch_width(h1, u, surf, [(j + 0.5) * spacing for j in range(hatching.lines)], hatching.max_width)
     if filter == "aa":
-        h1 = fade_fine_hatching(h1, u, surf, hatching.limit / hatching.lines, hatching.width, hatching.limit)
+        h1 = fade_fine_hatching(h1, u, surf, spacing, hatching.width, hatching.limit)
     if hatching.mode == "cross":
         if u_cross is None:
             raise ParamError("hatching='cross' needs u_cross, the L·N of the cross-hatching light")
@@ -274,6 +278,8 @@ def spawn(
         n2 = max(2, hatching.lines)
         hr2 = hatch_ramp(n2, limit=1.0, width=min(hatching.width, 0.5 / n2))
         h2 = np.array(sample_ramp(hr2, u2, aa_width=aa, valid=surf, channels=3)[..., 0])
+        if hatching.max_width > 0:
+            h2 = cap_hatch_width(h2, u2, surf, [(j + 0.5) / n2 for j in range(n2)], hatching.max_width)
         if filter == "aa":
             h2 = fade_fine_hatching(h2, u2, surf, 1.0 / n2, min(hatching.width, 0.5 / n2), 1.0)
         dark = u < np.float32(hatching.limit * 0.5)
@@ -331,6 +337,59 @@ def fade_fine_hatching(h: np.ndarray, u: np.ndarray, surf: np.ndarray, spacing: 
     f = np.clip((np.nan_to_num(px, nan=np.inf, posinf=np.inf) - lo) / (hi - lo), 0.0, 1.0).astype(np.float32)
     mean = np.where(u < np.float32(limit), np.float32(1.0 - width / spacing), np.float32(1.0))
     return np.where(f >= 1.0, h, mean + f * (h - mean)).astype(np.float32)
+
+
+def cap_hatch_width(h: np.ndarray, u: np.ndarray, surf: np.ndarray, centres: Sequence[float],
+                    max_px: float) -> np.ndarray:
+    """Hatch lines' ink limited to about ``max_px / 2`` pixels either side of their centre lines.
+
+    A line centred at ``u = c`` lies ``d = |u - c| / |∇u|`` pixels from a
+    pixel, so its ink is kept in full up to ``max_px / 2`` pixels and fades
+    out over the next pixel (``clip(max_px / 2 + 1 - d, 0, 1)``, which
+    leaves the anti-aliased edge of a line up to ``max_px`` wide alone):
+    thin lines are untouched, bit for bit, and where the lighting has an
+    extremum or a saddle (``|∇u| -> 0``, the lines of a torus meeting) a
+    line stays a line instead of an ink blot. A constant ``u`` has no line.
+
+    Parameters
+    ----------
+    h : ndarray
+        ``(H, W)`` the sampled hatch ramp (1 paper, 0 ink).
+    u : ndarray
+        ``(H, W)`` the coordinate the lines are iso-lines of.
+    surf : ndarray of bool
+        ``(H, W)`` surface pixels (only these feed the gradient; the others keep ``h``).
+    centres : sequence of float
+        The lines' centres on the ``u`` axis.
+    max_px : float
+        Widest line, pixels (> 0).
+
+    Returns
+    -------
+    ndarray
+        ``(H, W)`` float32.
+
+    Examples
+    --------
+    >>> x = np.linspace(-1, 1, 41, dtype=np.float32)
+    >>> u = np.tile(0.3 + 0.2 * x * np.abs(x), (3, 1))   # |∇u| -> 0 at the middle column
+    >>> h = np.where(np.abs(u - 0.3) < 0.01, 0.0, 1.0).astype(np.float32)   # the line there: 9 px wide
+    >>> out = cap_hatch_width(h, u, np.ones(u.shape, bool), [0.3], 2.0)
+    >>> h[1, 15:26].tolist()
+    [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+    >>> out[1, 15:26].round(2).tolist()   # |u - c| / |∇u| is the distance of the linearised lighting
+    [1.0, 1.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 1.0]
+    """
+    u = np.asarray(u, np.float32)
+    d = np.full(u.shape, np.inf, np.float32)
+    for c in centres:
+        np.minimum(d, np.abs(u - np.float32(c)), out=d)
+    grad = _gradient_magnitude(np.where(surf, u, np.float32(0.0)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        keep = np.clip(np.float32(max_px / 2 + 1.0) - d / grad, 0.0, 1.0)
+    keep = np.nan_to_num(keep, nan=0.0)
+    capped = (np.float32(1.0) - (np.float32(1.0) - h) * keep).astype(np.float32)
+    return np.where(surf & (keep < 1.0), capped, h).astype(np.float32)
 
 
 def _gradient_magnitude(a: np.ndarray) -> np.ndarray:

@@ -121,6 +121,14 @@ class RampHatching:
         spacing). The node's ``hatch_width``.
     limit : float
         No hatching above this ``L·N``, in (0, 1]. The node's ``hatch_limit``.
+    max_width : float
+        Widest a hatching line is drawn on screen, pixels (0: no limit; the
+        node's ``hatch_max_width``). A line is an interval of ``L·N``, so it
+        is ``width / |∇L·N|`` pixels wide: around an extremum or a saddle of
+        the lighting (where the lines of a torus meet) it would swell into
+        an ink blot. Limited, its ink fades out (a one-pixel ramp) from
+        ``max_width / 2`` pixels off its centre line
+        (:func:`~npr_comp.ops.styles.cap_hatch_width`).
 
     Examples
     --------
@@ -136,13 +144,17 @@ class RampHatching:
     lines: int = 7
     width: float = 0.018
     limit: float = 0.5
+    max_width: float = 0.0
 
     #: The Spawn node's knob of each field.
-    KNOBS = {"mode": "hatching", "lines": "hatch_lines", "width": "hatch_width", "limit": "hatch_limit"}
+    KNOBS = {"mode": "hatching", "lines": "hatch_lines", "width": "hatch_width", "limit": "hatch_limit",
+             "max_width": "hatch_max_width"}
 
     def __post_init__(self) -> None:
         if self.mode not in SPAWN_HATCHING:
             raise ParamError(f"hatching must be one of {', '.join(SPAWN_HATCHING)}; got {self.mode!r}")
+        if not self.max_width >= 0:
+            raise ParamError(f"hatch_max_width must be >= 0 pixels, got {self.max_width}")
         if self.mode == "none":
             return
         if not self.lines >= 1:

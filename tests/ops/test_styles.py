@@ -223,7 +223,7 @@ def test_spawn_node_hands_its_knobs_to_the_op_as_the_groups():
     kw = nt.fn_kwargs(nt.resolve_params({"levels": [0.2, 1.0], "edge_max_width": 2.0, "hatching": "cross",
                                          "hatch_limit": 0.4}))
     assert kw["cel"] == SoftCel(levels=(0.2, 1.0), edge_max_width=2.0)
-    assert kw["hatching"] == RampHatching(mode="cross", limit=0.4)
+    assert kw["hatching"] == RampHatching(mode="cross", limit=0.4, max_width=2.0)
     assert not {"levels", "gradient", "edge_width", "hatch_lines", "hatch_width"} & set(kw)
     assert {"hatch_angle", "ramp", "ramp_file", "filter", "aa_width", "shadows"} <= set(kw)
     names = [p.name for p in nt.params]  # the graph document still sees flat knobs, in their order
@@ -273,3 +273,33 @@ def test_spawn_hatching_fades_where_its_lines_come_closer_than_two_pixels(monkey
     assert energy(after) < 0.75 * energy(before), (energy(after), energy(before))
     assert np.array_equal(after[coarse], before[coarse])
     assert abs(after[fine].mean() - ref[fine].mean()) <= abs(before[fine].mean() - ref[fine].mean()) + 0.02
+
+
+def test_hatch_lines_stay_lines_through_a_saddle_of_the_lighting():
+    # issue 17: a hatch line is an interval of L·N, width / |∇u| pixels wide; through a saddle of the
+    # lighting (the inside of a torus) |∇u| -> 0 and it swells into an ink blot. hatch_max_width keeps
+    # every inked pixel within max / 2 + 1 px of its centre line; lines thinner than a pixel are untouched.
+    from npr_comp.ops.ramps import sample_ramp
+    from npr_comp.ops.styles import _gradient_magnitude, cap_hatch_width, hatch_ramp, spawn, spawn_options
+
+    yy, xx = (np.mgrid[0:96, 0:96] + 0.5) / 48 - 1
+    lines, limit, width = 7, 0.5, 0.018
+    spacing = limit / lines
+    u = (3.5 * spacing + 0.4 * (xx ** 2 - yy ** 2)).astype(np.float32)  # line 3 runs through the saddle
+    surf = np.ones(u.shape, bool)
+    h = np.asarray(sample_ramp(hatch_ramp(lines, limit=limit, width=width), u, aa_width=1.0, valid=surf,
+                               channels=3)[..., 0])
+    centres = [(j + 0.5) * spacing for j in range(lines)]
+    d = np.min([np.abs(u - c) for c in centres], axis=0) / _gradient_magnitude(u)
+    assert ((h < 0.5) & (d > 2.5)).sum() > 20  # the blot: ink more than 2.5 px off the centre line
+    out = cap_hatch_width(h, u, surf, centres, 2.0)
+    assert not ((out < 1) & (d > 2.0)).any()
+    thin = d < 0.5  # centre pixels keep their ink
+    assert np.array_equal(out[thin & (h == 0)], h[thin & (h == 0)])
+    narrow = width / _gradient_magnitude(u) < 1.0  # where the lines are under a pixel wide: unchanged
+    assert narrow.sum() > 1000 and np.array_equal(out[narrow], h[narrow])
+    # through the Spawn op: the cap is its hatching group's max_width
+    cel, hatch = spawn_options(pseudo_edges=False, hatching="lines", hatch_lines=lines, hatch_limit=limit)
+    capped = spawn(u, cel=cel, hatching=hatch.__class__(mode="lines", lines=lines, limit=limit, max_width=2.0))
+    assert (capped[..., 0] < spawn(u, cel=cel, hatching=hatch)[..., 0] - 0.1).sum() == 0  # only lighter
+    assert (capped[..., 0] > spawn(u, cel=cel, hatching=hatch)[..., 0] + 0.1).sum() > 20
