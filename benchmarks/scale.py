@@ -6,8 +6,8 @@ Run:  python benchmarks/scale.py [--sizes 480x270,1920x1080,3840x2160,8192x8192]
    Cycles-like multiplicative noise on the beauty, so it compresses like a render) is written as a
    float ZIP EXR holding exactly the channels the outline look reads (R, G, B, A, Z, N.X/Y/Z, id),
    then ``npr-comp run graphs/outline.json`` renders it to PNGs in a fresh process (``-j 1``), one
-   frame and N frames (hard links of the one; N = 4 at 8K, more for smaller frames so that every
-   run holds about 5e7 pixels, at most 128 frames), timed from outside; peak RSS comes from
+   frame and N frames (hard links of the one; N = 8 at 4K and 8K, more for smaller frames so that
+   every run holds about 5e7 pixels, at most 128 frames), timed from outside; peak RSS comes from
    ``wait4`` of the child. Reported: the seconds per frame of frames 2-N (the N-frame run's wall
    minus the one-frame run's, over N - 1: start-up and first calls cancel out), nanoseconds per
    pixel, and peak RSS.
@@ -92,8 +92,12 @@ def make_frame(h: int, w: int, path: Path) -> None:
 
 
 def frames_for(pixels: int) -> int:
-    """Frames of the long run of a size: about 5e7 pixels in all, 4 to 128 frames."""
-    return int(min(128, max(4, round(5e7 / pixels))))
+    """Frames of the long run of a size: about 5e7 pixels in all, 8 to 128 frames.
+
+    At least 8: the first two frames in flight both allocate their memory fresh (the later ones
+    reuse it), which the one-frame run cancels for one of them only.
+    """
+    return int(min(128, max(8, round(5e7 / pixels))))
 
 
 def timed_run(args: list[str]) -> tuple[float, float]:

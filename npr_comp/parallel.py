@@ -48,10 +48,15 @@ def tune_allocator() -> bool:
     with ``munmap``, so every frame pays page faults on all its memory; on
     virtual machines those faults are expensive and, with several worker
     processes, contend with each other (measured: ``-j 2`` at 1080p went
-    from 3.4 to 4.2 frames/s). This raises the mmap threshold to its
-    maximum (32 MiB) and the trim threshold, so the heap is reused from frame
-    to frame. Peak memory is unchanged (the same buffers are reused); it is
-    just not handed back between frames.
+    from 3.4 to 4.2 frames/s). This serves every allocation from the heap
+    (no ``mmap``, whatever its size: an 8192² float plane is 256 MiB, far
+    above glibc's largest mmap threshold of 32 MiB), in one arena for every
+    thread (a thread's own arena maps anything over 64 MiB whatever the
+    settings) and never trims it, so the heap is reused from frame to
+    frame. Peak memory is unchanged (the
+    same buffers are reused); it is just not handed back between frames
+    (measured at 8192², one frame at a time: the Read went from 80 to 44
+    ns/px, the 1080p cost, its kernel time from 1.4-4 s to 0.05 s a frame).
 
     Returns
     -------
@@ -68,9 +73,11 @@ def tune_allocator() -> bool:
         import ctypes
 
         libc = ctypes.CDLL("libc.so.6")
-        m_trim_threshold, m_top_pad, m_mmap_threshold = -1, -2, -3
-        ok = libc.mallopt(m_mmap_threshold, 32 * 1024 * 1024) == 1
-        ok &= libc.mallopt(m_trim_threshold, 1024 * 1024 * 1024) == 1
+        m_trim_threshold, m_top_pad, m_mmap_max, m_arena_max = -1, -2, -4, -8
+        ok = libc.mallopt(m_mmap_max, 0) == 1  # glibc still maps memory itself when the heap cannot grow
+        # one arena: a thread's own arena grows in 64 MiB heaps and maps (and unmaps) anything larger
+        ok &= libc.mallopt(m_arena_max, 1) == 1
+        ok &= libc.mallopt(m_trim_threshold, -1) == 1  # -1: never trim
         ok &= libc.mallopt(m_top_pad, 64 * 1024 * 1024) == 1
     except (OSError, AttributeError):
         return False

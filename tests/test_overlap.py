@@ -4,8 +4,10 @@ a node that cannot share a process between threads (the renderer) turns the over
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -162,3 +164,32 @@ def test_preflight_leaves_a_missing_first_frame_to_the_frame_loop(tmp_path):
         "outputs": {"main": "write"}})
     report = run_frames(g, [1, 2, 3], skip_bad_frames=True)
     assert sorted(report.frames) == [2, 3] and [f for f, _ in report.skipped] == [1]
+
+
+_ALLOC = r"""
+import sys, numpy as np
+sys.path.insert(0, sys.argv[1])
+from npr_comp.parallel import tune_allocator
+tuned = tune_allocator() if sys.argv[2] == "tuned" else False
+def rss():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * 4096 / 2**20
+a = np.ones((8192, 4096), np.float32)  # 128 MiB: far above glibc's largest mmap threshold
+before = rss()
+del a
+after = rss()
+print(tuned, round(before - after))
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's mallopt")
+def test_the_allocator_keeps_frame_sized_buffers_between_frames():
+    # issue 13: an 8192² frame's planes are 256 MiB each; glibc unmapped every one when freed and the
+    # next frame faulted it all back (the Read at 8192² cost 80 ns/px instead of 1080p's 44)
+    import subprocess
+
+    root = str(Path(__file__).resolve().parents[1])
+    out = {mode: subprocess.run([sys.executable, "-c", _ALLOC, root, mode], capture_output=True, text=True,
+                                check=True).stdout.split() for mode in ("plain", "tuned")}
+    assert out["plain"] == ["False", "128"]  # handed back to the kernel at once
+    assert out["tuned"][0] == "True" and int(out["tuned"][1]) == 0  # kept for the next frame

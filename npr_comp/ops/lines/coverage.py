@@ -175,6 +175,7 @@ _SMOOTH_SS = 4  # supersampling of the smooth mode
 _SMOOTH_SHIFT = 2  # fractional bits of its polyline coordinates
 _SMOOTH_STRIP = 64  # output rows of the canvas strips it draws and downsamples
 _SMOOTH_PIECE = 64  # segments per drawn piece of a polyline
+_SMOOTH_ONE_CANVAS = 1 << 23  # canvas bytes up to which the drawing is one strip
 _SMOOTH_PAD = 8  # output rows drawn (not read) above and below each strip: OpenCV's clipping moves edges near the clip
 
 
@@ -229,7 +230,8 @@ def _cov_smooth(on8: np.ndarray, idx: np.ndarray, widths: Widths, w: float, sigm
 
     The drawing is cut into pieces of at most ``_SMOOTH_PIECE`` segments
     with their bounding boxes (grown by the line's reach), and the frame
-    into strips of ``_SMOOTH_STRIP`` output rows: each strip's pieces are
+    into strips of ``_SMOOTH_STRIP`` output rows (one strip when the whole
+    canvas is at most ``_SMOOTH_ONE_CANVAS`` bytes): each strip's pieces are
     drawn into one reused strip canvas, of which only the union of the
     pieces' boxes is cleared and downsampled (the 4x4 box filter of each
     output pixel depends on its own 16 samples only). The canvas holds
@@ -261,8 +263,10 @@ def _cov_smooth(on8: np.ndarray, idx: np.ndarray, widths: Widths, w: float, sigm
     for cx, cy, r in dots:
         polys.append(np.array([[cx, cy]], np.int32))
         thick.append(-r)  # a dot: its radius in fixed point
-    lo = np.array([p.min(axis=0) for p in polys], np.int64) >> shift  # canvas pixels
-    hi = np.array([p.max(axis=0) for p in polys], np.int64) >> shift
+    allv = np.concatenate(polys)
+    first = np.cumsum([0] + [len(p) for p in polys[:-1]])
+    lo = np.minimum.reduceat(allv, first, axis=0).astype(np.int64) >> shift  # canvas pixels
+    hi = np.maximum.reduceat(allv, first, axis=0).astype(np.int64) >> shift
     tk = np.array(thick, np.int64)
     reach = np.where(tk > 0, tk // 2, (-tk >> shift) + 1) + 4  # canvas pixels beyond the vertices (plus rounding)
     bx0 = np.maximum((lo[:, 0] - reach) // ss - 1, 0)
@@ -272,16 +276,17 @@ def _cov_smooth(on8: np.ndarray, idx: np.ndarray, widths: Widths, w: float, sigm
     keep = (bx0 <= bx1) & (by0 <= by1)
     if not keep.any():
         return Coverage(on8.shape)
-    S = _SMOOTH_STRIP
-    k0, k1 = by0 // S, by1 // S
     order = np.flatnonzero(keep)
+    x_lo, x_hi = int(bx0[order].min()), int(bx1[order].max()) + 1
+    # a small drawing is one strip (one canvas, fewer calls); a large one is cut into strips
+    S = h if h * (x_hi - x_lo) * ss * ss <= _SMOOTH_ONE_CANVAS else _SMOOTH_STRIP
+    k0, k1 = by0 // S, by1 // S
     count = (k1 - k0 + 1)[order]
     pid = np.repeat(order, count)  # (piece, strip) pairs, strips ascending
     sid = k0[pid] + (np.arange(len(pid)) - np.repeat(np.cumsum(count) - count, count))
     by_strip = np.argsort(sid, kind="stable")
     pid, sid = pid[by_strip], sid[by_strip]
     cuts = np.flatnonzero(np.diff(sid)) + 1
-    x_lo, x_hi = int(bx0[order].min()), int(bx1[order].max()) + 1
     pad = _SMOOTH_PAD
     canvas = np.empty(((S + 2 * pad) * ss, (x_hi - x_lo) * ss), np.uint8)
     idx_parts, val_parts = [], []
