@@ -173,9 +173,9 @@ def _cov_exact(shape: tuple[int, int], xs: np.ndarray, ys: np.ndarray, we: np.nd
 
 _SMOOTH_SS = 4  # supersampling of the smooth mode
 _SMOOTH_SHIFT = 2  # fractional bits of its polyline coordinates
-_SMOOTH_STRIP = 64  # output rows of the canvas strips it draws and downsamples
+_SMOOTH_STRIP = 64  # output rows of its block rows (each its own strip canvas in a large drawing)
 _SMOOTH_PIECE = 64  # segments per drawn piece of a polyline
-_SMOOTH_ONE_CANVAS = 1 << 23  # canvas bytes up to which the drawing is one strip
+_SMOOTH_ONE_CANVAS = 1 << 23  # canvas bytes up to which the drawing is one canvas
 _SMOOTH_PAD = 8  # output rows drawn (not read) above and below each strip: OpenCV's clipping moves edges near the clip
 
 
@@ -225,24 +225,33 @@ def _smooth_polylines(on8: np.ndarray, idx: np.ndarray, widths: Widths, w: float
     return runs, dots
 
 
+def _column_blocks(a: np.ndarray, b: np.ndarray) -> list[tuple[int, int]]:
+    """The union of the column intervals ``[a, b)`` as sorted, disjoint ``(start, end)`` blocks."""
+    o = np.argsort(a, kind="stable")
+    a, b = a[o], np.maximum.accumulate(b[o])
+    first = np.concatenate([[True], a[1:] > b[:-1]])
+    ends = np.concatenate([b[np.flatnonzero(first)[1:] - 1], b[-1:]])
+    return list(zip(a[first].tolist(), ends.tolist()))
+
+
 def _cov_smooth(on8: np.ndarray, idx: np.ndarray, widths: Widths, w: float, sigma: float) -> Coverage:
     """Traced, smoothed chains drawn as round-capped polylines at 4x4 supersampling, box-filtered down.
 
     The drawing is cut into pieces of at most ``_SMOOTH_PIECE`` segments
     with their bounding boxes (grown by the line's reach), and the frame
-    into strips of ``_SMOOTH_STRIP`` output rows (one strip when the whole
-    canvas is at most ``_SMOOTH_ONE_CANVAS`` bytes): each strip's pieces are
-    drawn into one reused strip canvas, of which only the union of the
-    pieces' boxes is cleared and downsampled (the 4x4 box filter of each
-    output pixel depends on its own 16 samples only). The canvas holds
-    ``_SMOOTH_PAD`` more rows above and below the strip, drawn but not read:
-    OpenCV's clipping can move a polygon edge by a subsample near the clip
-    line, and this keeps that off the rows read (the tests' scenes give the
-    whole frame's pixels exactly; an 8192² benchmark frame too, a 1080p one
-    differs by 1/16 on 2 of its 39,000 line pixels). The canvas stays small
-    and the work follows the lines' area at any width and frame size. A
-    polyline is the union of its
-    segments, each with a round cap of the line's width at both ends, so
+    into rows of ``_SMOOTH_STRIP`` output rows: in each row only the union
+    of its pieces' boxes is cleared and downsampled (the 4x4 box filter of
+    each output pixel depends on its own 16 samples only), so the work
+    follows the lines' area at any width and frame size. A drawing of at
+    most ``_SMOOTH_ONE_CANVAS`` canvas bytes is one canvas, every piece
+    drawn once; a larger one draws each row's pieces into one reused strip
+    canvas with ``_SMOOTH_PAD`` more rows above and below, drawn but not
+    read: OpenCV's clipping can move a polygon edge by a subsample near the
+    clip line, and the pad keeps that off the rows read (the tests' scenes
+    give the whole frame's pixels exactly, an 8192² benchmark frame too; a
+    1080p one differs by 1/16 on 2 of its 39,000 line pixels). A polyline
+    is the union of its segments, each with a round cap of the line's width
+    at both ends, so
     pieces that share their end vertex draw the polyline's pixels.
     """
     ss, shift = _SMOOTH_SS, _SMOOTH_SHIFT
@@ -278,35 +287,21 @@ def _cov_smooth(on8: np.ndarray, idx: np.ndarray, widths: Widths, w: float, sigm
         return Coverage(on8.shape)
     order = np.flatnonzero(keep)
     x_lo, x_hi = int(bx0[order].min()), int(bx1[order].max()) + 1
-    # a small drawing is one strip (one canvas, fewer calls); a large one is cut into strips
-    S = h if h * (x_hi - x_lo) * ss * ss <= _SMOOTH_ONE_CANVAS else _SMOOTH_STRIP
+    S = _SMOOTH_STRIP
     k0, k1 = by0 // S, by1 // S
     count = (k1 - k0 + 1)[order]
-    pid = np.repeat(order, count)  # (piece, strip) pairs, strips ascending
+    pid = np.repeat(order, count)  # (piece, block row) pairs, rows ascending
     sid = k0[pid] + (np.arange(len(pid)) - np.repeat(np.cumsum(count) - count, count))
-    by_strip = np.argsort(sid, kind="stable")
-    pid, sid = pid[by_strip], sid[by_strip]
+    by_row = np.argsort(sid, kind="stable")
+    pid, sid = pid[by_row], sid[by_row]
     cuts = np.flatnonzero(np.diff(sid)) + 1
-    pad = _SMOOTH_PAD
-    canvas = np.empty(((S + 2 * pad) * ss, (x_hi - x_lo) * ss), np.uint8)
+    rows = [(int(sid[s0]), grp, _column_blocks(bx0[grp] - x_lo, bx1[grp] + 1 - x_lo))
+            for s0, grp in zip(np.concatenate([[0], cuts]).tolist(), np.split(pid, cuts))]
+    cw = (x_hi - x_lo) * ss
     idx_parts, val_parts = [], []
-    starts = np.concatenate([[0], cuts]).tolist()
-    for s0, grp in zip(starts, np.split(pid, cuts)):
-        k = int(sid[s0])
-        r0, r1 = k * S, min(h, k * S + S)
-        top = min(pad, r0)  # rows drawn above the strip, not read
-        c_top, c_rows = top * ss, (r1 - r0) * ss
-        view = canvas[:(top + r1 - r0 + min(pad, h - r1)) * ss]
-        # the union of the pieces' column intervals: the blocks cleared and read
-        a, b = bx0[grp], bx1[grp] + 1
-        o = np.argsort(a, kind="stable")
-        a, b = a[o], np.maximum.accumulate(b[o])
-        first = np.concatenate([[True], a[1:] > b[:-1]])
-        blocks = list(zip((a[first] - x_lo).tolist(),
-                          (np.concatenate([b[np.flatnonzero(first)[1:] - 1], b[-1:]]) - x_lo).tolist()))
-        for c0, c1 in blocks:
-            view[c_top:c_top + c_rows, c0 * ss:c1 * ss] = 0
-        off = np.array([x_lo * fx, (r0 - top) * fx], np.int32)
+
+    def draw(view: np.ndarray, grp: np.ndarray, y_off: int) -> None:
+        off = np.array([x_lo * fx, y_off * fx], np.int32)
         tg = tk[grp]
         for t in np.unique(tg[tg > 0]).tolist():
             cv2.polylines(view, [(polys[i] - off).reshape(-1, 1, 2) for i in grp[tg == t].tolist()], False, 255,
@@ -314,13 +309,36 @@ def _cov_smooth(on8: np.ndarray, idx: np.ndarray, widths: Widths, w: float, sigm
         for i in grp[tg < 0].tolist():
             cx, cy = polys[i][0]
             cv2.circle(view, (int(cx) - int(off[0]), int(cy) - int(off[1])), int(-tk[i]), 255, -1, cv2.LINE_8, shift)
+
+    def read(view: np.ndarray, top: int, k: int, blocks: list[tuple[int, int]]) -> None:
+        r0, r1 = k * S, min(h, k * S + S)
         out = np.zeros((r1 - r0, x_hi - x_lo), np.uint8)
         for c0, c1 in blocks:
-            out[:, c0:c1] = cv2.resize(view[c_top:c_top + c_rows, c0 * ss:c1 * ss], (c1 - c0, r1 - r0),
+            out[:, c0:c1] = cv2.resize(view[top:top + (r1 - r0) * ss, c0 * ss:c1 * ss], (c1 - c0, r1 - r0),
                                        interpolation=cv2.INTER_AREA)
         i_, v_ = _sparse_u8(out, wd, x_lo, r0, 1.0 / 255.0)
         idx_parts.append(i_)
         val_parts.append(v_)
+
+    if h * cw * ss <= _SMOOTH_ONE_CANVAS:  # a small drawing: one canvas, every piece drawn once
+        canvas = np.empty((h * ss, cw), np.uint8)
+        for k, _, blocks in rows:
+            for c0, c1 in blocks:
+                canvas[k * S * ss:min(h, k * S + S) * ss, c0 * ss:c1 * ss] = 0
+        draw(canvas, np.unique(pid), 0)
+        for k, _, blocks in rows:
+            read(canvas, k * S * ss, k, blocks)
+    else:  # a large one: a strip canvas per block row, reused
+        pad = _SMOOTH_PAD
+        canvas = np.empty(((S + 2 * pad) * ss, cw), np.uint8)
+        for k, grp, blocks in rows:
+            r0, r1 = k * S, min(h, k * S + S)
+            top = min(pad, r0)  # rows drawn above the strip, not read
+            view = canvas[:(top + r1 - r0 + min(pad, h - r1)) * ss]
+            for c0, c1 in blocks:
+                view[top * ss:(top + r1 - r0) * ss, c0 * ss:c1 * ss] = 0
+            draw(view, grp, r0 - top)
+            read(view, top * ss, k, blocks)
     return Coverage(on8.shape, np.concatenate(idx_parts), np.concatenate(val_parts))
 
 
