@@ -53,10 +53,10 @@ def tune_allocator() -> bool:
     above glibc's largest mmap threshold of 32 MiB), in one arena for every
     thread (a thread's own arena maps anything over 64 MiB whatever the
     settings) and never trims it, so the heap is reused from frame to
-    frame. Peak memory is unchanged (the
-    same buffers are reused); it is just not handed back between frames
-    (measured at 8192², one frame at a time: the Read went from 80 to 44
-    ns/px, the 1080p cost, its kernel time from 1.4-4 s to 0.05 s a frame).
+    frame. Peak memory is unchanged (the same buffers are reused); it is
+    just not handed back between frames (measured at 8192², one frame at a
+    time: the Read went from 80 to 44 ns/px, the 1080p cost, and its kernel
+    time from 1.4-4 s to 0.05 s a frame).
 
     Returns
     -------

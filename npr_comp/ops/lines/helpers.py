@@ -20,6 +20,7 @@ import cv2
 import numpy as np
 
 from ...errors import ParamError
+from .._strips import STRIP_PX, STRIPS_ABOVE  # noqa: F401  (the line passes' row strips; re-exported)
 from ..depth import canonical_depth, parse_depth_background
 
 __all__ = [
@@ -80,13 +81,11 @@ def pair_marks(axis: int, mark_a: np.ndarray, mark_b: np.ndarray, out: np.ndarra
 # ---------------------------------------------------------------------------
 # OpenCV kernels (numpy below TINY elements), pairs, gradients, thinning
 # ---------------------------------------------------------------------------
-from .._strips import STRIP_PX, STRIPS_ABOVE  # noqa: E402,F401  (re-exported for the line passes)
-
 TINY = 64  # OpenCV reads arrays of <= 4 elements as scalars: use numpy below this size
-#: Frames of more pixels than this run the dense per-pixel passes (depth steps, creases) in row strips
-#: of about :data:`STRIP_PX` pixels, whose float temporaries stay in the CPU's cache and are a strip's,
-#: not the frame's (an 8192² frame: 2 GB less at the peak). The results are the same bit for bit.
-#: (:mod:`npr_comp.ops._strips`'s sizes.)
+# Frames of more than STRIPS_ABOVE pixels run the dense per-pixel passes (depth steps, creases) in row
+# strips of about STRIP_PX pixels (npr_comp.ops._strips), whose float temporaries stay in the CPU's
+# cache and are a strip's, not the frame's (an 8192² frame: 2 GB less at the peak). The results are
+# the same bit for bit.
 _CMP = {cv2.CMP_GT: np.greater, cv2.CMP_LT: np.less, cv2.CMP_NE: np.not_equal, cv2.CMP_EQ: np.equal,
         cv2.CMP_GE: np.greater_equal}
 
