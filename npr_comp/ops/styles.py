@@ -255,8 +255,10 @@ def spawn(
     r = filtered_ramp(ramp, filter, 0)
     aa = aa_width if filter == "aa" else 0.0
     rgb = np.array(sample_ramp(r, u, aa_width=aa, valid=surf, channels=3))
+    # |∇u| over the surface, for the pseudo-edge limit, the hatching's fade and cap and the flat test
+    grad = _surface_gradient(u, surf) if limit or hatching.mode != "none" else None
     if limit:
-        _limit_pseudo_edges(rgb, u, surf, ramp, cel, filter, aa)
+        _limit_pseudo_edges(rgb, u, surf, grad, ramp, cel, filter, aa)
     if material is not None:
         rgb *= material
     if hatching.mode == "none":
@@ -265,9 +267,9 @@ def spawn(
     h1 = np.array(sample_ramp(hr, u, aa_width=aa, valid=surf, channels=3)[..., 0])
     spacing = hatching.limit / hatching.lines
     if hatching.max_width > 0:
-        h1 = cap_hatch_width(h1, u, surf, [(j + 0.5) * spacing for j in range(hatching.lines)], hatching.max_width)
+        h1 = _cap_width(h1, u, surf, grad, [(j + 0.5) * spacing for j in range(hatching.lines)], hatching.max_width)
     if filter == "aa":
-        h1 = fade_fine_hatching(h1, u, surf, spacing, hatching.width, hatching.limit)
+        h1 = fade_fine_hatching(h1, u, surf, spacing, hatching.width, hatching.limit, grad=grad)
     if hatching.mode == "cross":
         if u_cross is None:
             raise ParamError("hatching='cross' needs u_cross, the L·N of the cross-hatching light")
@@ -278,14 +280,15 @@ def spawn(
         n2 = max(2, hatching.lines)
         hr2 = hatch_ramp(n2, limit=1.0, width=min(hatching.width, 0.5 / n2))
         h2 = np.array(sample_ramp(hr2, u2, aa_width=aa, valid=surf, channels=3)[..., 0])
+        grad2 = _surface_gradient(u2, surf) if hatching.max_width > 0 or filter == "aa" else None
         if hatching.max_width > 0:
-            h2 = cap_hatch_width(h2, u2, surf, [(j + 0.5) / n2 for j in range(n2)], hatching.max_width)
+            h2 = _cap_width(h2, u2, surf, grad2, [(j + 0.5) / n2 for j in range(n2)], hatching.max_width)
         if filter == "aa":
-            h2 = fade_fine_hatching(h2, u2, surf, 1.0 / n2, min(hatching.width, 0.5 / n2), 1.0)
+            h2 = fade_fine_hatching(h2, u2, surf, 1.0 / n2, min(hatching.width, 0.5 / n2), 1.0, grad=grad2)
         dark = u < np.float32(hatching.limit * 0.5)
         h1 = np.where(dark, np.minimum(h1, h2), h1)
     # iso-lines need a varying L·N: a flat face (constant L·N) gets no hatching instead of a solid ink fill
-    flat = _gradient_magnitude(np.where(surf, u, np.float32(0.0))) < 1e-4
+    flat = grad < 1e-4
     h1[flat] = 1.0
     rgb *= h1[..., None]
     return rgb
@@ -297,7 +300,7 @@ HATCH_FADE_PX = (2.0, 1.0)
 
 
 def fade_fine_hatching(h: np.ndarray, u: np.ndarray, surf: np.ndarray, spacing: float, width: float,
-                       limit: float) -> np.ndarray:
+                       limit: float, *, grad: np.ndarray | None = None) -> np.ndarray:
     """Hatch lines faded to their mean tone where they come closer than 2 px on screen (all mean at 1 px).
 
     The lines are iso-lines of ``u``, ``spacing`` apart on its axis, so ``spacing / |∇u|`` pixels
@@ -316,6 +319,9 @@ def fade_fine_hatching(h: np.ndarray, u: np.ndarray, surf: np.ndarray, spacing: 
         ``(H, W)`` surface pixels (only these feed the gradient).
     spacing, width, limit : float
         Of the lines on the ``u`` axis (:func:`hatch_ramp`).
+    grad : ndarray, optional
+        ``(H, W)`` ``|∇u|`` over the surface when the caller has it already
+        (default: computed here).
 
     Returns
     -------
@@ -330,7 +336,8 @@ def fade_fine_hatching(h: np.ndarray, u: np.ndarray, surf: np.ndarray, spacing: 
     >>> round(float(out[1, 4]), 3)   # 1.4 px apart: 60 % of the way to the mean tone 0.8
     0.48
     """
-    grad = _gradient_magnitude(np.where(surf, u, np.float32(0.0)))
+    if grad is None:
+        grad = _surface_gradient(u, surf)
     with np.errstate(divide="ignore", invalid="ignore"):
         px = np.float32(spacing) / grad
     hi, lo = HATCH_FADE_PX
@@ -381,15 +388,31 @@ def cap_hatch_width(h: np.ndarray, u: np.ndarray, surf: np.ndarray, centres: Seq
     [1.0, 1.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 1.0]
     """
     u = np.asarray(u, np.float32)
-    d = np.full(u.shape, np.inf, np.float32)
-    for c in centres:
-        np.minimum(d, np.abs(u - np.float32(c)), out=d)
-    grad = _gradient_magnitude(np.where(surf, u, np.float32(0.0)))
+    return _cap_width(h, u, surf, _surface_gradient(u, surf), centres, max_px)
+
+
+def _cap_width(h: np.ndarray, u: np.ndarray, surf: np.ndarray, grad: np.ndarray, centres: Sequence[float],
+               max_px: float) -> np.ndarray:
+    """:func:`cap_hatch_width` with the surface gradient of ``u`` given."""
+    d = _axis_distance(u, centres)
     with np.errstate(divide="ignore", invalid="ignore"):
         keep = np.clip(np.float32(max_px / 2 + 1.0) - d / grad, 0.0, 1.0)
     keep = np.nan_to_num(keep, nan=0.0)
     capped = (np.float32(1.0) - (np.float32(1.0) - h) * keep).astype(np.float32)
     return np.where(surf & (keep < 1.0), capped, h).astype(np.float32)
+
+
+def _axis_distance(u: np.ndarray, centres: Sequence[float]) -> np.ndarray:
+    """``min_c |u - c|`` per pixel, float32 (+inf for no centres): how far on the ``u`` axis the nearest line is."""
+    d = np.full(u.shape, np.inf, np.float32)
+    for c in centres:
+        np.minimum(d, np.abs(u - np.float32(c)), out=d)
+    return d
+
+
+def _surface_gradient(u: np.ndarray, surf: np.ndarray) -> np.ndarray:
+    """``|∇u|`` per pixel with only the surface pixels feeding it (the others read as 0)."""
+    return _gradient_magnitude(np.where(surf, u, np.float32(0.0)))
 
 
 def _gradient_magnitude(a: np.ndarray) -> np.ndarray:
@@ -405,8 +428,8 @@ def _gradient_magnitude(a: np.ndarray) -> np.ndarray:
         return np.hypot(g[1], g[0]).astype(np.float32, copy=False)
 
 
-def _limit_pseudo_edges(rgb: np.ndarray, u: np.ndarray, surf: np.ndarray, ramp: Ramp, cel: SoftCel, filter: str,
-                        aa: float) -> None:
+def _limit_pseudo_edges(rgb: np.ndarray, u: np.ndarray, surf: np.ndarray, grad: np.ndarray, ramp: Ramp,
+                        cel: SoftCel, filter: str, aa: float) -> None:
     """In place: pseudo-edge pixels farther than ``cel.edge_max_width / 2`` pixels from their band boundary
     take the plain soft-cel colour (the ramp without edges), so an edge stays a line however flat the face."""
     edge_width, max_px = cel.edge_width, cel.edge_max_width
@@ -415,13 +438,11 @@ def _limit_pseudo_edges(rgb: np.ndarray, u: np.ndarray, surf: np.ndarray, ramp: 
                if ramp.colors[i] == ec and ramp.interpolation[i] == "constant"]
     if not centres:
         return
-    d = np.full(u.shape, np.inf, np.float32)
-    for c in centres:
-        np.minimum(d, np.abs(u - np.float32(c)), out=d)
+    d = _axis_distance(u, centres)
     near = surf & (d < np.float32(edge_width))  # pixels an edge (or its anti-aliasing) may touch
     if not near.any():
         return
-    reach = _gradient_magnitude(np.where(surf, u, np.float32(0.0))) * np.float32(0.5 * max_px)  # L·N span of max_px / 2 px
+    reach = grad * np.float32(0.5 * max_px)  # L·N span of max_px / 2 px
     cut = near & (d >= reach)  # (a constant L·N, reach 0, keeps no edge at all)
     if cut.any():
         plain = filtered_ramp(soft_cel_ramp(cel.levels, gradient=cel.gradient, pseudo_edges=False), filter, 0)

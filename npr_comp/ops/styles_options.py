@@ -172,7 +172,8 @@ def spawn_options(**knobs: Any) -> tuple[SoftCel, RampHatching]:
 
     The keywords are the Spawn node's knob names (``levels``, ``gradient``,
     ``pseudo_edges``, ``edge_width``, ``edge_color``, ``edge_max_width``,
-    ``hatching``, ``hatch_lines``, ``hatch_width``, ``hatch_limit``), which
+    ``hatching``, ``hatch_lines``, ``hatch_width``, ``hatch_limit``,
+    ``hatch_max_width``), which
     were also the former keywords of ``spawn``: settings copied from a graph,
     or a call written for the former signature, in one call. Unset ones keep
     the op's defaults (not all the node's: ``edge_max_width`` is 0 here).
