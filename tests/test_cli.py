@@ -261,3 +261,17 @@ def test_parallel_run_from_an_unguarded_script(tmp_path, seq):
     assert r.returncode == 0, r.stderr[-2000:]
     assert "frames 4" in r.stdout
     assert len(list((tmp_path / "p").iterdir())) == 4
+
+
+def test_skip_existing_checks_every_view_of_a_stereo_write(shared_data, tmp_path, capsys):
+    # a %V write with --skip-existing: every view's file must exist for a frame to be kept (this
+    # raised NameError before); frame 1 loses its right view and is rendered again
+    bb = str(shared_data / "Beachball" / "multipart.####.exr")
+    out = tmp_path / "o.%V.####.png"
+    args = ["run", str(Path(__file__).resolve().parents[1] / "graphs" / "outline.json"), "--input", bb,
+            "--output", str(out), "-q"]
+    assert main(args + ["--frames", "1-2"]) == 0
+    (tmp_path / "o.right.0001.png").unlink()
+    assert main(args + ["--frames", "1-2", "--skip-existing"]) == 0
+    assert "1 of 2 frame(s) already written (2)" in capsys.readouterr().err
+    assert (tmp_path / "o.right.0001.png").stat().st_size > 0

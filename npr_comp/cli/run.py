@@ -225,7 +225,7 @@ def existing_frames(graph: Graph, frames: Sequence[int | None], plan: Plan | Non
     for f in frames:
         paths = [frame_path(plan.params[w]["file"], f, graph.base_dir,
                             v if sequence.has_view_token(plan.params[w]["file"]) else None)
-                 for w in writers if plan.params[w].get("file")]
+                 for w in writers if plan.params[w].get("file") for v in views]
         if paths and all(p is not None and os.path.isfile(p) and os.path.getsize(p) > 0 for p in paths):
             done.append(f)
     return done

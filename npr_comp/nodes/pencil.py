@@ -153,7 +153,7 @@ def _paper(ctx: Context, shape: tuple[int, int], paper: str, seed: int, scale: f
 
 @node(
     "Pencil",
-    inputs=[Input("image", needs=_needs, optional_needs=("depth", "beauty", "shadow", "id", "albedo", CAMERA),
+    inputs=[Input("image", needs=_needs, optional_needs=_optional_needs,
                   doc="AOVs: normals (tone from N·L, stroke directions) or a beauty (tone from luminance).")],
     params=[
         Param.choice("tone", "diffuse", list(TONE_SOURCES),

@@ -164,7 +164,7 @@ class ContactHardening:
 
 
 #: :func:`~npr_comp.ops.shadows.stylized_shadow`'s own keywords (not in a group).
-_OWN = ("inflation", "brightness", "softness", "abstraction", "info")
+_OWN = ("inflation", "brightness", "softness", "abstraction", "penumbra", "keep_area", "info")
 
 
 def stylized_shadow_options(**knobs: Any) -> tuple[ShadowAovs, ShadowDistance, ContactHardening]:
