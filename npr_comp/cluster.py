@@ -146,22 +146,11 @@ class StepFailed:
 
 def _evaluator(doc: dict[str, Any], source: str | None, ghash: str) -> tuple[Any, Any]:
     """This thread's evaluator of the graph (made on first use, kept across tasks) and its timer."""
-    from pathlib import Path
-
-    from .evaluate import Evaluator, OpTimer, set_library_threads
-    from .graph import Graph
-    from .parallel import tune_allocator
+    from .evaluate import batch_evaluator
 
     held = getattr(_LOCAL, "held", None)
     if held is None or held[0] != ghash:
-        tune_allocator()
-        threads = _worker_threads()
-        set_library_threads(threads)
-        g = Graph.from_dict(doc, source=source)
-        if source is not None:
-            g.source = Path(source)
-        timer = OpTimer()
-        held = (ghash, Evaluator(g, release=True, callbacks=[timer], fixed=True), timer)
+        held = (ghash, *batch_evaluator(doc, source, _worker_threads()))
         _LOCAL.held = held
     return held[1], held[2]
 
@@ -174,13 +163,10 @@ def _frame_task(doc: dict[str, Any], source: str | None, outputs: list[str] | No
     failed = [p for p in (provided or {}).values() if isinstance(p, StepFailed)]
     if failed:
         return frame, failed[0].message, {}
+    from .evaluate import render_one
+
     ev, timer = _evaluator(doc, source, ghash)
-    timer.op_seconds = {}
-    try:
-        ev.evaluate(outputs, frame, views=views, provided=provided)
-    except NprError as e:
-        return frame, str(e), timer.op_seconds
-    return frame, None, dict(timer.op_seconds)
+    return render_one(ev, timer, outputs, frame, views, provided)
 
 
 def _step_task(doc: dict[str, Any], source: str | None, outputs: list[str] | None, ghash: str, step: str,
@@ -206,7 +192,7 @@ def _worker_threads() -> int:
 
 
 # --------------------------------------------------------------------------- client side
-def shifted_inputs(graph: Any, outputs: Sequence[str] | None = None) -> list[tuple[str, str, int]]:
+def shifted_inputs(graph: Any, outputs: Sequence[str] | None = None, *, plan: Any = None) -> list[tuple[str, str, int]]:
     """The plan's steps that a step at another frame offset reads: ``(step, node, offset)``, each a
     task of its own per frame on a cluster (e.g. ``("read@-1", "read", -1)`` under a TimeOffset of -1).
 
@@ -220,19 +206,23 @@ def shifted_inputs(graph: Any, outputs: Sequence[str] | None = None) -> list[tup
     """
     from .evaluate import make_plan
 
-    plan = make_plan(graph, outputs)
+    plan = plan or make_plan(graph, outputs)
     offset = {sid: x for sid, _, x in plan.steps}
+    readers: dict[str, list[str]] = {}  # step -> the steps that read it
+    for r, ups in plan.step_upstream.items():
+        for _, u in ups:
+            readers.setdefault(u, []).append(r)
     out = []
     for sid, node, x in plan.steps:
-        readers = [r for r, ups in plan.step_upstream.items() if any(u == sid for _, u in ups)]
-        if any(offset[r] != x for r in readers):
+        if any(offset[r] != x for r in readers.get(sid, ())):
             out.append((sid, node, x))
     return out
 
 
 def run_on_cluster(client: Any, graph: Any, frames: Sequence[int | None], *, outputs: Sequence[str] | None,
                    views: tuple[str, ...], report: Any, skip_bad_frames: bool = False,
-                   on_frame: Callable[[int | None, int, int], None] | None = None, retries: int = 2) -> None:
+                   on_frame: Callable[[int | None, int, int], None] | None = None, retries: int = 2,
+                   plan: Any = None) -> None:
     """Render ``frames`` as tasks on ``client``'s cluster, filling ``report`` (a :class:`~npr_comp.evaluate.RunReport`).
 
     Raises
@@ -246,7 +236,7 @@ def run_on_cluster(client: Any, graph: Any, frames: Sequence[int | None], *, out
     source = str(graph.source) if graph.source else None
     outs = list(outputs) if outputs is not None else None
     ghash = graph_hash(doc, source, outs)
-    boundary = shifted_inputs(graph, outs) if not views else []
+    boundary = shifted_inputs(graph, outs, plan=plan) if not views else []
     made: dict[tuple[str, int], Any] = {}  # (node, frame) -> the future of that shifted input
     futures = []
     for f in frames:

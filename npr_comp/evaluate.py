@@ -733,30 +733,41 @@ def set_library_threads(threads: int | None) -> None:
         pass
 
 
-def _worker_init(doc: dict[str, Any], source: str | None, outputs: list[str] | None,
-                 threads: int | None, log_level: int, views: tuple[str, ...] = ()) -> None:
+def batch_evaluator(doc: dict[str, Any], source: str | None, threads: int | None) -> tuple[Evaluator, OpTimer]:
+    """A batch evaluator of a graph document for a frame worker (a process or a cluster task's thread),
+    and the timer of its ops; the allocator is tuned and the libraries' threads set first."""
     tune_allocator()
-    logging.getLogger("npr_comp").setLevel(log_level)
     set_library_threads(threads)
     g = Graph.from_dict(doc, source=source)
     if source is not None:
         g.source = Path(source)
     timer = OpTimer()
-    _worker_state["ev"] = Evaluator(g, release=True, callbacks=[timer], fixed=True)
-    _worker_state["timer"] = timer
+    return Evaluator(g, release=True, callbacks=[timer], fixed=True), timer
+
+
+def render_one(ev: Evaluator, timer: OpTimer, outputs: list[str] | None, frame: int | None,
+               views: tuple[str, ...] = (), provided: Mapping[str, Image] | None = None
+               ) -> tuple[int | None, str | None, dict[str, float]]:
+    """One frame on a worker: ``(frame, error message or None, seconds per op)``."""
+    timer.op_seconds = {}
+    try:
+        ev.evaluate(outputs, frame, views=views, provided=provided)
+    except NprError as e:
+        return frame, str(e), dict(timer.op_seconds)
+    return frame, None, dict(timer.op_seconds)
+
+
+def _worker_init(doc: dict[str, Any], source: str | None, outputs: list[str] | None,
+                 threads: int | None, log_level: int, views: tuple[str, ...] = ()) -> None:
+    logging.getLogger("npr_comp").setLevel(log_level)
+    _worker_state["ev"], _worker_state["timer"] = batch_evaluator(doc, source, threads)
     _worker_state["outputs"] = outputs
     _worker_state["views"] = views
 
 
 def _worker_frame(frame: int | None) -> tuple[int | None, str | None, dict[str, float]]:
-    ev: Evaluator = _worker_state["ev"]
-    timer: OpTimer = _worker_state["timer"]
-    timer.op_seconds = {}
-    try:
-        ev.evaluate(_worker_state["outputs"], frame, views=_worker_state["views"])
-    except NprError as e:
-        return frame, str(e), timer.op_seconds
-    return frame, None, timer.op_seconds
+    return render_one(_worker_state["ev"], _worker_state["timer"], _worker_state["outputs"], frame,
+                      _worker_state["views"])
 
 
 def run_frames(
@@ -825,7 +836,7 @@ def run_frames(
         from .cluster import run_on_cluster
 
         run_on_cluster(client, graph, frames, outputs=outs, views=views, report=report,
-                       skip_bad_frames=skip_bad_frames, on_frame=on_frame)
+                       skip_bad_frames=skip_bad_frames, on_frame=on_frame, plan=plan)
     elif jobs <= 1 or total <= 1:
         set_library_threads(cpus)  # OpenEXR's binding decodes on one thread unless told
         flight = frames_in_flight(graph, plan, total) if not callbacks else 1
@@ -866,7 +877,8 @@ def run_frames(
     return report
 
 
-def explain_run(graph: Graph, frames: Sequence[int | None], outputs: Sequence[str] | None = None) -> list[str]:
+def explain_run(graph: Graph, frames: Sequence[int | None], outputs: Sequence[str] | None = None, *,
+                plan: Plan | None = None) -> list[str]:
     """What a run of ``frames`` would do, in lines, from the plan, the headers and the file system
     alone (``npr-comp run --dry-run``): nothing is computed or written.
 
@@ -877,7 +889,7 @@ def explain_run(graph: Graph, frames: Sequence[int | None], outputs: Sequence[st
     """
     from .io.sequence import format_frames
 
-    plan = make_plan(graph, outputs)
+    plan = plan or make_plan(graph, outputs)
     types = reg.registry()
     nums = [f for f in frames if f is not None]
     lines = [f"frames: {format_frames(nums) if nums else 'a single image'} ({len(frames)})"]

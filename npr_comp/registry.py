@@ -255,12 +255,18 @@ class Param:
                 self.check(v if self.type == "float" else round(v), f"{label} key at frame {f:g}")
         return anim.to_json()
 
+    def value_at(self, value: Any, frame: float | None, where: str = "") -> Any:
+        """``value`` at ``frame``, unchecked: an animation's value there (an int knob's rounded); else ``value``."""
+        if not (self.type in ("float", "int") and is_animated(value)):
+            return value
+        v = value_at(parse_animation(value, f"{where or self.name}: "), frame)
+        return v if self.type == "float" else round(v)
+
     def at_frame(self, value: Any, frame: int | None, where: str = "") -> Any:
         """``value`` at ``frame``: an animation's value there, checked (an int knob's rounded); else ``value``."""
         if not (self.type in ("float", "int") and is_animated(value)):
             return value
-        v = value_at(parse_animation(value, f"{where or self.name}: "), frame)
-        return self.check(v if self.type == "float" else round(v), f"{where or self.name} (animated)")
+        return self.check(self.value_at(value, frame, where), f"{where or self.name} (animated)")
 
     def _check_type(self, value: Any, where: str = "") -> Any:
         label = where or self.name
@@ -791,11 +797,7 @@ class NodeType:
         for p in self.params:
             v = params.get(p.name)
             if p.type in ("float", "int") and is_animated(v):
-                if checked:
-                    out[p.name] = p.at_frame(v, frame, f"{prefix}{p.name}")
-                else:
-                    x = value_at(parse_animation(v), frame)
-                    out[p.name] = x if p.type == "float" else round(x)
+                out[p.name] = (p.at_frame if checked else p.value_at)(v, frame, f"{prefix}{p.name}")
         if checked:
             bad = self.check_params(out, where)
             if bad:

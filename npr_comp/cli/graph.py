@@ -7,7 +7,7 @@ import json
 import sys
 
 from ..graph import Graph, load_graph
-from ..io.atomic import atomic_write, write_bytes
+from ..io.atomic import write_text
 
 NAME = "graph"
 HELP = "Export a graph document: --dot writes Graphviz DOT (render it with: dot -Tsvg)."
@@ -61,8 +61,7 @@ def to_dot(graph: Graph) -> str:
 def main(args: argparse.Namespace) -> int:
     text = to_dot(load_graph(args.graph)) + "\n"
     if args.output:
-        with atomic_write(args.output, nonempty=True) as tmp:
-            write_bytes(tmp, [text.encode()], name=args.output)
+        write_text(args.output, text)
     else:
         sys.stdout.write(text)
     return 0

@@ -250,7 +250,8 @@ def main(args: argparse.Namespace) -> int:
     plan = make_plan(graph)
     check_sources_untouched(graph, frames, plan)
     kept = existing_frames(graph, frames, plan) if args.skip_existing else []
-    todo = [f for f in frames if f not in set(kept)]
+    done = set(kept)
+    todo = [f for f in frames if f not in done]
     if args.dry_run:
         print(f"npr-comp: dry run of {args.graph}: nothing is computed or written")
         print(f"  engine: {_engine(address, args.jobs)}")
@@ -258,7 +259,7 @@ def main(args: argparse.Namespace) -> int:
             print(f"  --skip-existing: {len(kept)} of {len(frames)} frame(s) already written"
                   + (f" ({sequence.format_frames([f for f in kept if f is not None])})" if kept else "")
                   + f"; {len(todo)} to render")
-        for line in explain_run(graph, todo if args.skip_existing else frames):
+        for line in explain_run(graph, todo, plan=plan):
             print(f"  {line}")
         return 0
     if kept:

@@ -21,13 +21,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--port", type=int, default=8765, help="Port (default 8765; 0: any free port).")
 
 
-def free_port(host: str) -> int:
-    """A port nothing listens on at ``host`` now."""
-    with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as s:
-        s.bind((host, 0))
-        return int(s.getsockname()[1])
-
-
 def main(args: argparse.Namespace) -> int:
     import uvicorn
 
@@ -35,16 +28,16 @@ def main(args: argparse.Namespace) -> int:
 
     if not 0 <= args.port <= 65535:
         raise ParamError(f"--port {args.port}: expected 0..65535")
-    port = args.port or free_port(args.host)
     session = Session(args.graph, input=args.input, frames=args.frames)
-    app = make_app(session, host=args.host, port=port)
-    try:
+    try:  # port 0: the system picks a free one, and this socket holds it
         sock = socket.socket(socket.AF_INET6 if ":" in args.host else socket.AF_INET)
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        sock.bind((args.host, port))
+        sock.bind((args.host, args.port))
         sock.listen(128)  # connections wait from now on, before the URL is printed
     except OSError as e:
-        raise InputError(f"--host {args.host} --port {port}: cannot listen there ({e.strerror})") from None
+        raise InputError(f"--host {args.host} --port {args.port}: cannot listen there ({e.strerror})") from None
+    port = int(sock.getsockname()[1])
+    app = make_app(session, host=args.host, port=port)
     url = f"http://{'[' + args.host + ']' if ':' in args.host else args.host}:{port}/"
     print(f"npr-comp: serving {session.path} at {url}  (Ctrl-C to stop)", flush=True)
     config = uvicorn.Config(app, log_level="warning", access_log=False)

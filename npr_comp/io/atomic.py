@@ -25,7 +25,7 @@ from contextlib import contextmanager
 
 from ..errors import InputError
 
-__all__ = ["atomic_write", "check_path", "remove_stale_temps", "temp_path_for", "write_bytes"]
+__all__ = ["atomic_write", "check_path", "remove_stale_temps", "temp_path_for", "write_bytes", "write_text"]
 
 #: ``.<stem>.tmp.<host>-<pid>.<8 hex digits><ext>``, as made by :func:`temp_path_for`.
 _TEMP_RE = re.compile(r"^\..*\.tmp\.(?P<host>[A-Za-z0-9_]*)-(?P<pid>[0-9]{1,10})\.[0-9a-f]{8}(\.[^.]*)?$")
@@ -306,3 +306,17 @@ def atomic_write(path: str | os.PathLike[str], *, nonempty: bool = False) -> Ite
         except (OSError, ValueError):
             pass
         raise
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically (:func:`atomic_write`, refusing an empty result).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> p = os.path.join(tempfile.mkdtemp(), "a.txt")
+    >>> write_text(p, "hello\\n"); open(p).read()
+    'hello\\n'
+    """
+    with atomic_write(path, nonempty=True) as tmp:
+        write_bytes(tmp, [text.encode()], name=str(path))

@@ -339,15 +339,16 @@ def surface_frame(img: Image, valid: np.ndarray | None = None) -> tuple[SurfaceF
         return None, "the camera's projection is unknown (no yfov or worldToNDC)"
     focal, ortho = lens
     if img.has_role("rest") and (ortho or img.has_role("depth")):
-        jac, n_rest = rest_jacobian(img.role_stack("rest", 3))
-        return SurfaceFrame(img.role_stack("rest", 3), n_rest.astype(np.float32), w2c, float(focal),
+        rest = img.role_stack("rest", 3)
+        jac, n_rest = rest_jacobian(rest)
+        return SurfaceFrame(rest, n_rest.astype(np.float32), w2c, float(focal),
                             orthographic=ortho, valid=valid, jacobian=jac,
                             depth=get_depth(img) if img.has_role("depth") else None), ""
     if img.has_role("position"):
         pos = img.role_stack("position", 3)
     elif img.has_role("depth"):
-        pc = camera_positions(get_depth(img), cam).astype(np.float64)  # camera space; background NaN
-        pos = ((pc - w2c[:3, 3]) @ np.linalg.inv(w2c[:3, :3]).T).astype(np.float32)
+        pc = camera_positions(get_depth(img), cam)  # camera space; background NaN
+        pos = camera_to_world_points(pc, img).astype(np.float32)
     else:
         return None, "the image has neither a position nor a depth AOV"
     n = img.role_stack("normal", 3)

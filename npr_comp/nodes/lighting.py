@@ -9,26 +9,21 @@ No node types are declared here.
 
 from __future__ import annotations
 
-import colorsys
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from ..camera import camera_positions, pixel_rays
 from ..errors import ChannelError, ParamError
 from ..image import Image
-from ..ops import shading as ops
 from ..ops.alpha import is_real_alpha
-from ..ops.color import finite_color
 from ..ops.depth import AUTO_FAR, background_mask
-from ..io.ramps import read_ramp, read_ramp2d
-from ..ops.ramps import RAMP_FILTERS, Ramp, band_ramp, for_rows, parse_ramp
-from ..registry import CAMERA, Context, Input, Param, ParamGroup, node
-from ._common import RGBA, finite_plane, get_ids, get_normals, light_direction, lights_of, with_rgba
+from ..ops.ramps import parse_ramp
+from ..registry import Context, Param
+from ._common import get_normals, light_direction, lights_of
 
 #: Camera-space direction (towards the light) used when neither a knob nor the header gives one.
 DEFAULT_LIGHT = (-0.45, 0.6, 0.66)

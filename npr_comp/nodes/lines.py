@@ -743,12 +743,11 @@ def _surface_offsets(ctx: Context, image: Image, lines: np.ndarray, copies: int,
     zb = np.where(band, near, np.nan)
     pts = camera_to_world_points(camera_positions(zb, image.meta.camera)[rows, cols], image)
     texels, weights = lod_levels(near[rows, cols], focal, anchor_depth=anchor_depth, orthographic=ortho)
+    lods = [(pts / t[:, None], wgt[:, None].astype(np.float32)) for t, wgt in zip(texels, weights)]
     for k in range(copies):
         d = np.zeros((len(rows), 2), np.float32)
-        for t, wgt in zip(texels, weights):
-            d += wgt[:, None].astype(np.float32) * sops.surface_shake_offsets(
-                pts / t[:, None], copy=k, **{a: shake[a] for a in ("amplitude", "period", "randomness", "cell",
-                                                                     "seed", "key")})
+        for scaled, wgt in lods:
+            d += wgt * sops.surface_shake_offsets(scaled, copy=k, **shake)
         maps[k][rows, cols] = d
     return maps
 

@@ -67,16 +67,17 @@ def inflate(ctx: Context, image: Image, *, source: str, profile: str, flatten: f
     chans = {c: np.ascontiguousarray(n[..., i]) for i, c in enumerate(NORMAL_CHANNELS)}
     if height_channel:
         chans[height_channel] = height
-    out = image.with_channels(chans, roles={"normal": NORMAL_CHANNELS})
-    return Image(out.channels, out.meta.evolve(normal_space="camera"))
+    return image.with_channels(chans, roles={"normal": NORMAL_CHANNELS}).with_meta(normal_space="camera")
 
 
 def _ground(ctx: Context, image: Image, objects: np.ndarray, ground_ids: Any) -> tuple[np.ndarray, np.ndarray]:
     """(objects that cast, ground that receives): ``ground_ids``, else the header's npr:backgroundIds, else the
-    region filling most of the frame's bottom row (warned once); without ids, everything off the objects."""
+    region filling most of the frame's bottom row (warned once); without ids, everything off the objects.
+
+    ``objects``: :func:`_regions` of the image (``auto``), so with an id AOV they are its labels."""
     if not image.has_role("id"):
         return objects, objects == 0
-    ids = id_labels(get_ids(image))
+    ids = objects
     if ground_ids is None:
         ground_ids, how = background_ids(image)
         if how:
@@ -130,8 +131,9 @@ def petrovic_shadows(ctx: Context, image: Image, *, light_direction: list[float]
     height, _ = inflate_regions(objects)
     m = petrovic_mattes(objects, n, height, lv_screen, ground, tone_threshold=tone_threshold,
                         cast_length=cast_length, contact_radius=contact_radius)
-    m["tone"] = petrovic_mattes(objects, n, height, lv, ground, tone_threshold=tone_threshold,
-                                cast_length=0.0, contact_radius=0.0)["tone"]
+    if lv_screen is not lv:  # the tone matte is N·L in the normals' own space
+        m["tone"] = petrovic_mattes(objects, n, height, lv, ground, tone_threshold=tone_threshold,
+                                    cast_length=0.0, contact_radius=0.0)["tone"]
     rgba = get_rgba(image, default=(1.0, 1.0, 1.0, 1.0))
     k = (1 - np.float32(tone) * m["tone"]) * (1 - np.float32(cast) * m["cast"]) * (1 - np.float32(contact) * m["contact"])
     rgba[..., :3] *= k[..., None]

@@ -9,7 +9,6 @@ shadow-matte and surface helpers live in :mod:`npr_comp.nodes.lighting`.
 from __future__ import annotations
 
 import colorsys
-import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -21,13 +20,11 @@ from ..camera import camera_positions, pixel_rays
 from ..errors import ChannelError, ParamError
 from ..image import Image
 from ..ops import shading as ops
-from ..ops.alpha import is_real_alpha
 from ..ops.color import finite_color
-from ..ops.depth import AUTO_FAR, background_mask
 from ..io.ramps import read_ramp, read_ramp2d
 from ..ops.ramps import RAMP_FILTERS, Ramp, band_ramp, for_rows, parse_ramp
 from ..registry import CAMERA, Context, Input, Param, ParamGroup, node
-from ._common import RGBA, finite_plane, get_ids, get_normals, light_direction, lights_of, with_rgba
+from ._common import RGBA, finite_plane, get_ids, lights_of, with_rgba
 from .lighting import (LightSource, MATERIALS, NORMALS_SPACE_DOC, check_light_direction, check_ramp,
                        coverage, light_in, light_params, normal_space_of, raw_normal_planes, resolve_light,
                        shading_light, shadow_channel, shadow_plane, surface_mask, view_space_normals,

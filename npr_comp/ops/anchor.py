@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParamError
+from .checks import check_choice
 
 __all__ = ["TextureLayer", "SurfaceFrame", "surface_layers", "screen_layer", "layer_blend", "sample_tiled", "lod_levels", "rest_jacobian", "Anchoring", "ANCHORS", "LOD_RATIO", "TRIPLANAR_SHARPNESS"]
 
@@ -577,7 +578,6 @@ class Anchoring:
     anchor_depth: float = 10.0
 
     def __post_init__(self) -> None:
-        if self.anchor not in ANCHORS:
-            raise ParamError(f"anchor must be one of {', '.join(ANCHORS)}, got {self.anchor!r}")
+        check_choice("anchor", self.anchor, ANCHORS)
         if not (self.anchor_depth > 0 and math.isfinite(self.anchor_depth)):
             raise ParamError(f"anchor_depth must be > 0, got {self.anchor_depth}")

@@ -892,6 +892,7 @@ def pencil_drawing(tone: np.ndarray, tam: TonalArtMap = TonalArtMap(), hatch: Ha
                             stroke_length=min(tam.stroke_length, tam.texture_size), stroke_width=tam.stroke_width,
                             alpha_b=tam.alpha_b, darkest=tam.darkest, cross_levels=min(tam.cross_levels, tam.levels - 1))
     phi = hatch_angles(normals, (h, w), mode=hatch.direction if normals is not None else "screen", angle=hatch.angle)
+    layers = None
     if "surface" in (hatch.anchor, paper_style.anchor):
         if surface is None:
             which = "anchor" if hatch.anchor == "surface" else "paper_anchor"
@@ -899,9 +900,9 @@ def pencil_drawing(tone: np.ndarray, tam: TonalArtMap = TonalArtMap(), hatch: Ha
         if np.shape(surface.position)[:2] != (h, w):
             raise ParamError(f"surface positions must be (H, W, 3) like the tone {(h, w)}, got "
                              f"{np.shape(surface.position)}")
-    layers = None
-    if "surface" in (hatch.anchor, paper_style.anchor):  # one set of layers: the paper's are the strokes' x scale
-        layers = surface_layers(surface, phi, scale=hatch.scale, anchor_depth=hatch.anchor_depth)
+        # one set of layers: the paper's are the strokes' x scale; stroke angles only for anchored strokes
+        layers = surface_layers(surface, phi if hatch.anchor == "surface" else None, scale=hatch.scale,
+                                anchor_depth=hatch.anchor_depth)
     if hatch.anchor == "surface":
         strokes = hatching_layers(t, layers, texture, directions=hatch.directions, sqrt_adjust=hatch.sqrt_adjust,
                                   quantize=hatch.quantize)

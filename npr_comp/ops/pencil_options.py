@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParamError
+from .anchor import ANCHORS
 from .checks import check_choice, check_integer, option_groups
 
 __all__ = ["TonalArtMap", "Hatching", "PencilPaper", "PencilComposite", "pencil_options", "HATCH_DIRECTIONS", "HATCH_ANCHORS",
@@ -27,8 +28,9 @@ __all__ = ["TonalArtMap", "Hatching", "PencilPaper", "PencilComposite", "pencil_
 
 #: Stroke direction modes of :func:`~npr_comp.ops.pencil.hatch_angles`.
 HATCH_DIRECTIONS = ("screen", "normal", "tangent", "curvature")
-#: Where the hatching textures are fixed (:class:`Hatching`'s ``anchor``): on the screen or on the surfaces.
-HATCH_ANCHORS = ("screen", "surface")
+#: Where the hatching textures are fixed (:class:`Hatching`'s ``anchor``): on the screen or on the surfaces
+#: (:data:`npr_comp.ops.anchor.ANCHORS`).
+HATCH_ANCHORS = ANCHORS
 #: Eq 17's forms (:class:`PencilPaper`'s ``interaction``, the Pencil node's ``paper_interaction``):
 #: ``graphite`` scales the paper's relief by the graphite present, ``literal`` is the seed's.
 PAPER_INTERACTIONS = ("graphite", "literal")

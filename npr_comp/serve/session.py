@@ -10,7 +10,6 @@ script beside it.
 from __future__ import annotations
 
 import copy
-import json
 import threading
 from pathlib import Path
 from typing import Any
@@ -22,7 +21,7 @@ from ..errors import GraphError, ParamError, one_line
 from ..evaluate import Evaluator, frames_for
 from ..graph import Graph, load_graph, ref_node
 from ..image import Image
-from ..io.atomic import atomic_write, write_bytes
+from ..io.atomic import write_text
 from ..io.images import png_bytes, srgb_encode
 from ..registry import registry
 
@@ -53,8 +52,9 @@ class Session:
         self.graph = load_graph(self.path)
         self.input = str(Path.cwd() / input) if input else None
         self.lock = threading.Lock()
-        self.evaluator = Evaluator(self._preview_graph(self.graph))
-        self.frames = frames_for(self._preview_graph(self.graph), frames) or [None]
+        preview = self._preview_graph(self.graph)
+        self.evaluator = Evaluator(preview)
+        self.frames = frames_for(preview, frames) or [None]
 
     # -- the document ------------------------------------------------------------------------------
     def document(self) -> dict[str, Any]:
@@ -88,12 +88,13 @@ class Session:
     def layout(self) -> dict[str, Any]:
         """The DAG for the page: nodes with a column (topological generation) and a row, and edges."""
         dag = self.graph.dag()
+        outputs = set(self.graph.output_nodes())
         nodes = []
         for col, gen in enumerate(nx.topological_generations(dag)):
             for row, n in enumerate(sorted(gen)):
                 spec = self.graph.nodes[n]
                 nodes.append({"name": n, "op": spec.op, "col": col, "row": row, "disable": spec.disable,
-                              "output": n in self.graph.output_nodes()})
+                              "output": n in outputs})
         edges = [{"from": u, "to": v, "inputs": d["inputs"]} for u, v, d in dag.edges(data=True)]
         return {"nodes": nodes, "edges": edges}
 
@@ -154,9 +155,7 @@ class Session:
     # -- files -------------------------------------------------------------------------------------
     def save(self) -> str:
         """Write the document to the graph file, atomically; returns the path."""
-        text = json.dumps(self.document(), indent=2) + "\n"
-        with atomic_write(self.path, nonempty=True) as tmp:
-            write_bytes(tmp, [text.encode()], name=str(self.path))
+        write_text(self.path, self.graph.dumps())
         return str(self.path)
 
     def export_script(self) -> str:
@@ -164,9 +163,7 @@ class Session:
         from ..script import to_python
 
         out = self.path.with_suffix(".py")
-        text = to_python(self.graph)
-        with atomic_write(out, nonempty=True) as tmp:
-            write_bytes(tmp, [text.encode()], name=str(out))
+        write_text(out, to_python(self.graph))
         return str(out)
 
     def info(self) -> dict[str, Any]:

@@ -325,7 +325,7 @@ def _cov_smooth(on8: np.ndarray, idx: np.ndarray, widths: Widths, w: float, sigm
         for k, _, blocks in rows:
             for c0, c1 in blocks:
                 canvas[k * S * ss:min(h, k * S + S) * ss, c0 * ss:c1 * ss] = 0
-        draw(canvas, np.unique(pid), 0)
+        draw(canvas, order, 0)  # every piece once (order: each piece's index, ascending)
         for k, _, blocks in rows:
             read(canvas, k * S * ss, k, blocks)
     else:  # a large one: a strip canvas per block row, reused

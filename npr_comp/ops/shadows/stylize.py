@@ -14,6 +14,7 @@ import cv2
 import numpy as np
 
 from ...errors import ParamError
+from ..checks import check_choice
 from .matte import lit_mask
 from .distance import downsample_lit, signed_distance64
 from .filters import gaussian, shadow_edge_aware_blur, shadow_transfer
@@ -117,8 +118,7 @@ def stylized_shadow(visibility: np.ndarray, aovs: ShadowAovs = ShadowAovs(),
     for name, v in (("softness", softness), ("abstraction", abstraction)):
         if not (0.0 <= float(v) < math.inf):
             raise ParamError(f"{name} must be finite and >= 0, got {v!r}")
-    if penumbra not in PENUMBRA_MODES:
-        raise ParamError(f"penumbra must be one of {', '.join(PENUMBRA_MODES)}, got {penumbra!r}")
+    check_choice("penumbra", penumbra, PENUMBRA_MODES)
     lit = lit_mask(visibility)
     h, w = lit.shape
     info = {} if info is None else info
@@ -162,7 +162,7 @@ def stylized_shadow(visibility: np.ndarray, aovs: ShadowAovs = ShadowAovs(),
         d = keep_shadow_areas(d, lit)
     s_map: float | np.ndarray = float(softness)
     b_map: float | np.ndarray = float(brightness)
-    if occluder_distance is not None and (softness_gain > 0 or brightness_falloff > 0):
+    if occluder_distance is not None and contact.active:
         t = fill_nearest(np.asarray(occluder_distance, np.float64), lit)
         if softness_gain > 0:
             s_map = float(softness) + float(softness_gain) * t
@@ -205,9 +205,9 @@ def keep_shadow_areas(d: np.ndarray, lit: np.ndarray) -> np.ndarray:
     """
     d = np.asarray(d, np.float32)
     lit = np.asarray(lit, bool)
-    shadow = ~lit
-    if not shadow.any() or lit.all():
+    if lit.all():  # no shadow
         return d
+    shadow = ~lit
     src = np.ascontiguousarray(lit.astype(np.uint8))
     _, cells = cv2.distanceTransformWithLabels(src, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_CCOMP)
     lab = cells.reshape(-1).astype(np.int64)
