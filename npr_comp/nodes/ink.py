@@ -169,6 +169,7 @@ def xuan_paper_node(ctx: Context, format: Image | None, *, width: int, height: i
 # ---------------------------------------------------------------------------
 _VIEW_CACHE: "OrderedDict[Any, tuple[tuple[np.ndarray, ...], np.ndarray]]" = OrderedDict()
 _PAPER_CACHE: list[Any] = []  # [paper Image or None, key, terms, fibres, fitted paper]: one entry
+_TEXTURE_CACHE: list[Any] = []  # [paper Image, its texture stack]: one entry
 
 
 def _view(shape: tuple[int, int], img: Image) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
@@ -215,6 +216,19 @@ def _paper_terms(paper: Image | None, shape: tuple[int, int], fit: str, ink: tup
     return terms, fib, prgb
 
 
+def _paper_texture(paper: Image) -> np.ndarray:
+    """``(H, W, 3 or 4)`` the paper's RGB (a grey paper's one channel repeated) and fibres, made once per paper
+    image (the Paper node's result is the same object every frame)."""
+    c = _TEXTURE_CACHE
+    if c and c[0] is paper:
+        return c[1]
+    names = paper.role("beauty")
+    tex = np.dstack([paper[names[min(i, len(names) - 1)]] for i in range(3)]
+                    + ([paper[FIBRES]] if FIBRES in paper else []))
+    c[:] = [paper, tex]
+    return tex
+
+
 def _anchored_paper(ctx: Context, image: Image, paper: Image, anchoring: Anchoring, tone: ops.InkTone,
                     scale: float, screen: np.ndarray, fib: np.ndarray | None
                     ) -> tuple[tuple[np.ndarray, np.ndarray], np.ndarray | None] | None:
@@ -228,10 +242,7 @@ def _anchored_paper(ctx: Context, image: Image, paper: Image, anchoring: Anchori
         return None
     layers = surface_layers(frame, None, scale=scale, anchor_depth=anchoring.anchor_depth)
     shape = image.shape
-    names = paper.role("beauty")
-    tex = np.dstack([paper[names[min(i, len(names) - 1)]] for i in range(3)]
-                    + ([paper[FIBRES]] if FIBRES in paper else []))
-    on = sample_tiled(tex, layers)
+    on = sample_tiled(_paper_texture(paper), layers)
     prgb = np.where(surf[..., None], on[..., :3], screen).astype(np.float32)
     if fib is not None and on.shape[2] > 3:
         fib = np.where(surf, on[..., 3], fib).astype(np.float32)

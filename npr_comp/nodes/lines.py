@@ -301,13 +301,19 @@ def _detect8(ctx: Context, img: Image, *, operator: str, depth_threshold: float,
     bad = _VN_LOWER_CHECK({"vn_lower": vn_lower, "vn_threshold": vn_threshold})  # nodes checked it at validation
     if bad:  # a direct caller of detect_lines
         raise ParamError(f"{ctx.node or 'detect_lines'}.{bad[0]}")
+    detect = ops.Detection(operator=operator, depth_threshold=depth_threshold, normal_threshold=normal_threshold,
+                           use_depth=use_depth, use_normal=use_normal, use_id=use_id, use_color=use_color,
+                           color_threshold=color_threshold)
+    return _detect_groups(ctx, img, detect, use_vn, vn_threshold, vn_lower, yfov)
+
+
+def _detect_groups(ctx: Context, img: Image, detect: ops.Detection, use_vn: bool, vn_threshold: float,
+                   vn_lower: float, yfov: float) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """:func:`_detect8` with the detection group made (V·N off, warned once, where it cannot be had)."""
     a = _aovs(ctx, img, use_vn, yfov)
-    rgb = get_rgba(img)[..., :3] if use_color and img.has_role("beauty") else None
+    rgb = get_rgba(img)[..., :3] if detect.use_color and img.has_role("beauty") else None
     zr = Lazy(lambda: _depth_range(img)) if a["depth"] is not None else None
     try:
-        detect = ops.Detection(operator=operator, depth_threshold=depth_threshold, normal_threshold=normal_threshold,
-                               use_depth=use_depth, use_normal=use_normal, use_id=use_id, use_color=use_color,
-                               color_threshold=color_threshold)
         silhouette = ops.Silhouette(use_vn=a.pop("use_vn"), vn_threshold=vn_threshold, vn_lower=vn_lower)
         return detect_lines8(img.shape, ops.LineAovs(**a), detect, silhouette, rgb=rgb, zrange=zr)
     except ChannelError as e:
@@ -332,14 +338,8 @@ def detection_params() -> list[Param]:
     ]
 
 
-_DETECT_KEYS = ("operator", "depth_threshold", "normal_threshold", "use_depth", "use_normal", "use_id", "use_vn",
-                "vn_threshold", "vn_lower", "use_color", "color_threshold", "yfov")
 _STYLE_KEYS = ("lines", "min_pixels", "width", "inner_scale", "aa", "reduction_min", "reduction_start",
                "reduction_end")
-
-
-def _detect(ctx: Context, img: Image, p: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    return detect_lines(ctx, img, **{k: p[k] for k in _DETECT_KEYS})
 
 
 def _rgba_planes(img: Image, background: Sequence[float]) -> np.ndarray:
@@ -655,10 +655,9 @@ def _source_mask(ctx: Context, img: Image, channel: str, detect: ops.Detection, 
                  yfov: float) -> np.ndarray:
     if channel:
         return as_mask(img[channel])
-    p = {**dataclasses.asdict(detect), "use_vn": silhouette.use_vn, "vn_threshold": silhouette.vn_threshold,
-         "vn_lower": silhouette.vn_lower, "yfov": yfov}  # _DETECT_KEYS
-    outer, inner, _ = _detect(ctx, img, p)
-    return outer | inner
+    outer, inner, _ = _detect_groups(ctx, img, detect, silhouette.use_vn, silhouette.vn_threshold,
+                                     silhouette.vn_lower, yfov)
+    return (outer | inner) > 0
 
 
 @node(
